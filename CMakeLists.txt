@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(uavmec VERSION 0.1.0 LANGUAGES C CXX)
+
+# Build types: Release (default), Debug, and Sanitize (ASan + UBSan, what CI also runs).
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Release, Debug or Sanitize" FORCE)
+endif()
+
+option(UAVMEC_NATIVE "Compile for this CPU's vector units (-march=native); ~4x on the GEMMs" ON)
+option(UAVMEC_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+add_compile_options(-Wall -Wextra)
+if(UAVMEC_NATIVE)
+  add_compile_options(-march=native)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(UAVMEC_SAN_FLAGS "-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer")
+set(CMAKE_CXX_FLAGS_SANITIZE "${UAVMEC_SAN_FLAGS}")
+set(CMAKE_C_FLAGS_SANITIZE "${UAVMEC_SAN_FLAGS}")
+set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
+set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
+
+# Per-UAV networks are updated on our own thread pool; Eigen's threading would fight it.
+add_compile_definitions(EIGEN_DONT_PARALLELIZE)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CycloneDDS REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+if(UAVMEC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+enable_testing()
+
+add_subdirectory(idl)
+add_subdirectory(common)
+add_subdirectory(learner)
+foreach(dir rollout_worker expert_generator)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+add_subdirectory(tests)

@@ -1,0 +1,27 @@
+# common/: the libraries every process links. Concerns are kept apart, with no cycles:
+#   base      header-only: RNG
+#   sim       the simulator and the heuristic policies (knows nothing of DDS, protobuf or networks)
+#   config    RunConfig loading and validation (protobuf -> sim::SimParams)
+#   nn        MLPs, optimisers, distributions (knows nothing else)
+#   rl        algorithms: GAE, PPO, GAIL, the learner core (uses nn)
+#   transport DDS wrappers (knows the idl types)
+#   eval      evaluation reports, traces and plots (uses sim, config)
+add_library(uavmec_base INTERFACE)
+target_include_directories(uavmec_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_library(uavmec_sim STATIC
+  sim/physics.cc sim/layout.cc sim/sub_area.cc sim/world.cc sim/heuristic_policies.cc)
+target_include_directories(uavmec_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(uavmec_sim PUBLIC uavmec_base)
+
+add_library(uavmec_config STATIC config/config.cc)
+target_link_libraries(uavmec_config PUBLIC uavmec_sim uavmec_proto)
+
+add_library(uavmec_eval STATIC eval/evaluator.cc eval/report.cc eval/trace.cc eval/plot.cc)
+target_link_libraries(uavmec_eval PUBLIC uavmec_sim uavmec_config Boost::boost)
+
+foreach(part nn rl transport)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()

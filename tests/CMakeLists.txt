@@ -1,0 +1,26 @@
+include(GoogleTest)
+
+# uavmec_add_test(NAME SOURCES a.cc b.cc LIBS x y [LABELS l]): one GoogleTest binary in bin/,
+# each TEST a ctest case.
+function(uavmec_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/world_test.cc
+                LIBS uavmec_sim uavmec_config)
+uavmec_add_test(config_test SOURCES config/config_test.cc LIBS uavmec_config)
+uavmec_add_test(eval_test SOURCES eval/eval_test.cc LIBS uavmec_eval)
+
+if(UAVMEC_BUILD_BENCHMARKS)
+  add_executable(uavmec_bench_sim bench/sim_bench.cc)
+  target_link_libraries(uavmec_bench_sim PRIVATE uavmec_sim uavmec_config benchmark::benchmark)
+endif()
+
+foreach(part nn rl transport integration)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
