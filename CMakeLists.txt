@@ -43,6 +43,8 @@ if(UAVMEC_BUILD_BENCHMARKS)
 endif()
 
 enable_testing()
+# Libraries of common/ beyond sim, config and eval (and their tests), each built when present.
+set(UAVMEC_PARTS "nn;rl;transport" CACHE STRING "Optional parts of common/ to build")
 
 add_subdirectory(idl)
 add_subdirectory(common)

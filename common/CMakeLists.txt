@@ -17,10 +17,10 @@ target_link_libraries(uavmec_sim PUBLIC uavmec_base)
 add_library(uavmec_config STATIC config/config.cc)
 target_link_libraries(uavmec_config PUBLIC uavmec_sim uavmec_proto)
 
-add_library(uavmec_eval STATIC eval/evaluator.cc eval/report.cc eval/trace.cc eval/plot.cc)
-target_link_libraries(uavmec_eval PUBLIC uavmec_sim uavmec_config Boost::boost)
+add_library(uavmec_evaluation STATIC eval/evaluator.cc eval/report.cc eval/trace.cc eval/plot.cc)
+target_link_libraries(uavmec_evaluation PUBLIC uavmec_sim uavmec_config Boost::boost)
 
-foreach(part nn rl transport)
+foreach(part ${UAVMEC_PARTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -12,14 +12,16 @@ endfunction()
 uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/world_test.cc
                 LIBS uavmec_sim uavmec_config)
 uavmec_add_test(config_test SOURCES config/config_test.cc LIBS uavmec_config)
-uavmec_add_test(eval_test SOURCES eval/eval_test.cc LIBS uavmec_eval)
+target_compile_definitions(config_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+find_package(nlohmann_json REQUIRED)
+uavmec_add_test(eval_test SOURCES eval/eval_test.cc LIBS uavmec_evaluation nlohmann_json::nlohmann_json)
 
 if(UAVMEC_BUILD_BENCHMARKS)
   add_executable(uavmec_bench_sim bench/sim_bench.cc)
   target_link_libraries(uavmec_bench_sim PRIVATE uavmec_sim uavmec_config benchmark::benchmark)
 endif()
 
-foreach(part nn rl transport integration)
+foreach(part ${UAVMEC_PARTS} integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

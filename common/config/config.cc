@@ -1,0 +1,286 @@
+#include "config/config.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace uavmec::config {
+namespace {
+
+using google::protobuf::Descriptor;
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+using google::protobuf::Reflection;
+
+class CollectErrors : public google::protobuf::io::ErrorCollector {
+ public:
+  explicit CollectErrors(std::string source) : source_(std::move(source)) {}
+  void AddError(int line, int column, const std::string& message) override {
+    if (!first_.empty()) return;
+    std::ostringstream os;
+    os << source_ << ":" << line + 1 << ":" << column + 1 << ": " << message;
+    first_ = os.str();
+  }
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string source_;
+  std::string first_;
+};
+
+double NumericValue(const Message& m, const FieldDescriptor* f) {
+  const Reflection* r = m.GetReflection();
+  switch (f->cpp_type()) {
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+      return r->GetDouble(m, f);
+    case FieldDescriptor::CPPTYPE_FLOAT:
+      return r->GetFloat(m, f);
+    case FieldDescriptor::CPPTYPE_INT32:
+      return r->GetInt32(m, f);
+    case FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(r->GetInt64(m, f));
+    case FieldDescriptor::CPPTYPE_UINT32:
+      return r->GetUInt32(m, f);
+    case FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(r->GetUInt64(m, f));
+    default:
+      return 0;
+  }
+}
+
+bool IsNumeric(const FieldDescriptor* f) {
+  switch (f->cpp_type()) {
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+    case FieldDescriptor::CPPTYPE_FLOAT:
+    case FieldDescriptor::CPPTYPE_INT32:
+    case FieldDescriptor::CPPTYPE_INT64:
+    case FieldDescriptor::CPPTYPE_UINT32:
+    case FieldDescriptor::CPPTYPE_UINT64:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string Fail(const std::string& path, const std::string& what, double value) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "config: " << path << " " << what << " (got " << value << ")";
+  return os.str();
+}
+
+// Walks the schema: the per-field options declared in config.proto and the X_min/X_max intervals.
+void ValidateMessage(const Message& m, const std::string& prefix) {
+  const Descriptor* d = m.GetDescriptor();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const std::string path = prefix + f->name();
+    if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+      ValidateMessage(m.GetReflection()->GetMessage(m, f), path + ".");
+      continue;
+    }
+    if (!IsNumeric(f)) continue;
+    const double v = NumericValue(m, f);
+    if (!std::isfinite(v)) throw ConfigError(Fail(path, "must be finite", v));
+    const auto& opts = f->options();
+    if (opts.GetExtension(positive) && !(v > 0)) throw ConfigError(Fail(path, "must be > 0", v));
+    if (opts.GetExtension(non_negative) && !(v >= 0)) {
+      throw ConfigError(Fail(path, "must be >= 0", v));
+    }
+    if (opts.GetExtension(unit_interval) && !(v >= 0 && v <= 1)) {
+      throw ConfigError(Fail(path, "must lie in [0, 1]", v));
+    }
+    const std::string& name = f->name();
+    if (name.size() > 4 && name.compare(name.size() - 4, 4, "_min") == 0) {
+      const std::string base = name.substr(0, name.size() - 4);
+      if (const FieldDescriptor* g = d->FindFieldByName(base + "_max")) {
+        const double hi = NumericValue(m, g);
+        if (v > hi) {
+          std::ostringstream os;
+          os.precision(17);
+          os << "config: interval " << prefix << base << " has " << path << " = " << v << " > "
+             << prefix << g->name() << " = " << hi;
+          throw ConfigError(os.str());
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void MaterializeDefaults(Message* message) {
+  const Descriptor* d = message->GetDescriptor();
+  const Reflection* r = message->GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    if (f->is_repeated()) continue;
+    switch (f->cpp_type()) {
+      case FieldDescriptor::CPPTYPE_MESSAGE:
+        MaterializeDefaults(r->MutableMessage(message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_DOUBLE:
+        r->SetDouble(message, f, r->GetDouble(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_FLOAT:
+        r->SetFloat(message, f, r->GetFloat(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_INT32:
+        r->SetInt32(message, f, r->GetInt32(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_INT64:
+        r->SetInt64(message, f, r->GetInt64(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_UINT32:
+        r->SetUInt32(message, f, r->GetUInt32(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_UINT64:
+        r->SetUInt64(message, f, r->GetUInt64(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_BOOL:
+        r->SetBool(message, f, r->GetBool(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_ENUM:
+        r->SetEnum(message, f, r->GetEnum(*message, f));
+        break;
+      case FieldDescriptor::CPPTYPE_STRING:
+        r->SetString(message, f, r->GetString(*message, f));
+        break;
+    }
+  }
+}
+
+RunConfig DefaultConfig() {
+  RunConfig c;
+  MaterializeDefaults(&c);
+  return c;
+}
+
+void ValidateConfig(const RunConfig& c) {
+  ValidateMessage(c, "");
+  const Scenario& s = c.scenario();
+  if (s.grid_rows() * s.grid_cols() != s.num_uavs()) {
+    std::ostringstream os;
+    os << "config: scenario.grid_rows x scenario.grid_cols = " << s.grid_rows() << " x "
+       << s.grid_cols() << " does not tile scenario.num_uavs = " << s.num_uavs();
+    throw ConfigError(os.str());
+  }
+  if (s.observed_uavs() < -1) {
+    throw ConfigError(
+        Fail("scenario.observed_uavs", "must be >= 0, or -1 for min(3, N - 1)", s.observed_uavs()));
+  }
+  if (c.ppo().minibatches() > c.run().replicas() * s.slots()) {
+    throw ConfigError(Fail("ppo.minibatches", "must not exceed run.replicas x scenario.slots",
+                           c.ppo().minibatches()));
+  }
+  if (c.gail().reward_clip() >= 0 && c.gail().reward_form() == REWARD_LOG_D) {
+    throw ConfigError(
+        Fail("gail.reward_clip", "must be < 0 for the log D reward", c.gail().reward_clip()));
+  }
+}
+
+RunConfig ParseConfig(const std::string& text, const std::string& source) {
+  RunConfig c;
+  google::protobuf::TextFormat::Parser parser;
+  CollectErrors errors(source);
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text, &c)) {
+    throw ConfigError("config: " +
+                      (errors.first().empty() ? source + ": parse error" : errors.first()));
+  }
+  MaterializeDefaults(&c);
+  ValidateConfig(c);
+  return c;
+}
+
+RunConfig LoadConfigFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("config: cannot open " + path);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return ParseConfig(os.str(), path);
+}
+
+std::string ConfigToText(const RunConfig& c) {
+  std::string out;
+  google::protobuf::TextFormat::Printer printer;
+  printer.PrintToString(c, &out);
+  return out;
+}
+
+std::string ConfigToJson(const RunConfig& c) {
+  std::string out;
+  google::protobuf::util::JsonPrintOptions opts;
+  opts.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(c, &out, opts);
+  return out;
+}
+
+std::uint64_t ConfigHash(const RunConfig& c) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char ch : ConfigToText(c)) {
+    h ^= ch;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+sim::SimParams ToSimParams(const RunConfig& c) {
+  const Scenario& s = c.scenario();
+  const Physics& ph = c.physics();
+  const Reward& rw = c.reward();
+  sim::SimParams p;
+  p.area_m = s.area_m();
+  p.grid_rows = s.grid_rows();
+  p.grid_cols = s.grid_cols();
+  p.num_uavs = s.num_uavs();
+  p.num_sds = s.num_sds();
+  p.slots = s.slots();
+  p.slot_s = s.slot_s();
+  p.altitude_m = s.altitude_m();
+  p.max_flight_m = s.max_flight_m();
+  p.uav_cpu_hz = s.uav_cpu_hz();
+  p.sd_tx_power_w = s.sd_tx_power_w();
+  p.task_bits_min = s.task_bits_min();
+  p.task_bits_max = s.task_bits_max();
+  p.cycles_per_bit_min = s.cycles_per_bit_min();
+  p.cycles_per_bit_max = s.cycles_per_bit_max();
+  p.deadline_s_min = s.deadline_s_min();
+  p.deadline_s_max = s.deadline_s_max();
+  p.coverage_radius_m = s.coverage_radius_m();
+  p.max_served = s.max_served();
+  p.observed_sds = s.observed_sds();
+  p.observed_uavs = s.observed_uavs() >= 0 ? s.observed_uavs() : std::min(3, s.num_uavs() - 1);
+  p.start = s.start() == START_UNIFORM ? sim::StartPosition::kUniform : sim::StartPosition::kCentre;
+  p.layout_seed = s.layout_seed();
+  p.blade_power_w = ph.blade_power_w();
+  p.induced_power_w = ph.induced_power_w();
+  p.tip_speed_mps = ph.tip_speed_mps();
+  p.hover_induced_velocity_mps = ph.hover_induced_velocity_mps();
+  p.fuselage_drag_ratio = ph.fuselage_drag_ratio();
+  p.air_density = ph.air_density();
+  p.rotor_solidity = ph.rotor_solidity();
+  p.rotor_disc_area_m2 = ph.rotor_disc_area_m2();
+  p.los_c1 = ph.los_c1();
+  p.los_c2 = ph.los_c2();
+  p.carrier_hz = ph.carrier_hz();
+  p.light_speed_mps = ph.light_speed_mps();
+  p.path_loss_exponent = ph.path_loss_exponent();
+  p.mu_los_db = ph.mu_los_db();
+  p.mu_nlos_db = ph.mu_nlos_db();
+  p.bandwidth_hz = ph.bandwidth_hz();
+  p.noise_w = ph.noise_w();
+  p.kappa = ph.kappa();
+  p.fairness_lambda = rw.fairness_lambda();
+  p.gamma_ref = rw.gamma_ref();
+  p.weights = {rw.w_off(), rw.w_num(), rw.w_res(), rw.w_move(), rw.w_comp(), rw.w_u2u()};
+  return p;
+}
+
+}  // namespace uavmec::config

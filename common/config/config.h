@@ -1,0 +1,43 @@
+// Loading, validating and printing the run configuration (idl/config.proto).
+//
+// Contract: every function that returns a RunConfig returns it complete (every default
+// materialised) and valid; anything wrong throws ConfigError whose message names the field.
+// Nothing is silently clamped.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "config.pb.h"
+#include "sim/params.h"
+
+namespace uavmec::config {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The defaults of MODEL.md, all fields present.
+RunConfig DefaultConfig();
+
+// Parses protobuf text format; `source` names the input in error messages.
+RunConfig ParseConfig(const std::string& text, const std::string& source = "config");
+RunConfig LoadConfigFile(const std::string& path);
+
+// Throws ConfigError naming the first offending field (e.g. "scenario.slot_s must be > 0").
+void ValidateConfig(const RunConfig& config);
+
+// Sets every unset field (recursively) to its declared default, so printed configs are complete.
+void MaterializeDefaults(google::protobuf::Message* message);
+
+std::string ConfigToText(const RunConfig& config);
+std::string ConfigToJson(const RunConfig& config);
+// Stable across processes and machines for the same effective config (FNV-1a of the text form).
+std::uint64_t ConfigHash(const RunConfig& config);
+
+// q = -1 resolves to min(3, N - 1) here.
+sim::SimParams ToSimParams(const RunConfig& config);
+
+}  // namespace uavmec::config

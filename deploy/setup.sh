@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# One entry point for a fresh Debian 12 machine (run as root, or with sudo available):
+#   deploy/setup.sh run   [extra args]  install, build, and run the main job
+#   deploy/setup.sh test                install, build, and pass the tests (Release, then ASan+UBSan)
+#   deploy/setup.sh build               install and build only
+# Idempotent: packages already present are skipped by apt, builds are incremental.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$here"
+jobs=${UAVMEC_JOBS:-2}
+
+packages=(cmake ninja-build g++ pkg-config
+  libeigen3-dev cyclonedds-dev cyclonedds-tools libprotobuf-dev protobuf-compiler
+  libspdlog-dev libcli11-dev libboost-math-dev libgtest-dev libgmock-dev libbenchmark-dev
+  nlohmann-json3-dev clang-format procps)
+
+install_packages() {
+  local missing=()
+  for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  local sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo=sudo
+  echo "installing: ${missing[*]}"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+build() {  # build DIR BUILD_TYPE
+  cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE="$2" >/dev/null
+  cmake --build "$1" -j "$jobs"
+}
+
+cmd=${1:-}
+shift || true
+case "$cmd" in
+  build)
+    install_packages
+    build build Release
+    ;;
+  run)
+    install_packages
+    build build Release
+    exec deploy/main_job.sh "$@"
+    ;;
+  test)
+    install_packages
+    build build Release
+    (cd build && ctest --output-on-failure -j "$jobs" --timeout 600)
+    # The sanitizer pass skips the slow learning test: it learns the same thing, 10x slower.
+    build build-sanitize Sanitize
+    (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --output-on-failure -j "$jobs" --timeout 900 -LE slow)
+    ;;
+  *)
+    echo "usage: deploy/setup.sh run|test|build" >&2
+    exit 2
+    ;;
+esac

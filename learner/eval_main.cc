@@ -1,0 +1,91 @@
+// uavmec_eval: evaluates a policy on whole in-process worlds and writes the report, the trace and
+// the trajectory plot.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "config/config.h"
+#include "eval/evaluator.h"
+#include "eval/plot.h"
+#include "eval/report.h"
+#include "eval/trace.h"
+
+namespace {
+
+int Run(int argc, char** argv) {
+  CLI::App app{"uavmec_eval: evaluate a policy on the UAV-assisted MEC scenario"};
+  std::string policy = "expert", config_path, out_path, trace_path, plot_path;
+  std::int64_t episodes = 20;
+  std::uint64_t seed = 2026;
+  int replicas = 16;
+  bool print_config = false;
+  app.add_option("--policy", policy, "Policy to evaluate: random or expert")
+      ->check(CLI::IsMember({"random", "expert"}))
+      ->capture_default_str();
+  app.add_option("--config", config_path,
+                 "Run config (protobuf text format); defaults to MODEL.md's");
+  app.add_option("--episodes", episodes, "Episodes to evaluate")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--seed", seed, "Task seed: episode e sees the same tasks under every policy")
+      ->capture_default_str();
+  app.add_option("--replicas", replicas, "Episodes stepped together (does not change results)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--out", out_path, "Write the JSON report here");
+  app.add_option("--trace", trace_path, "Write the JSON-lines trace of every slot here");
+  app.add_option("--plot", plot_path,
+                 "Write the trajectory plot (SVG, the paper's Fig. 3(c)) here");
+  app.add_flag("--print-config", print_config, "Print the effective config and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  const uavmec::config::RunConfig config = config_path.empty()
+                                               ? uavmec::config::DefaultConfig()
+                                               : uavmec::config::LoadConfigFile(config_path);
+  if (print_config) {
+    std::cout << uavmec::config::ConfigToText(config);
+    return 0;
+  }
+  const uavmec::sim::SimParams params = uavmec::config::ToSimParams(config);
+
+  uavmec::eval::EvalOptions options;
+  options.seed = seed;
+  options.episodes = episodes;
+  options.replicas = replicas;
+  std::unique_ptr<uavmec::eval::TraceWriter> trace;
+  if (!trace_path.empty()) trace = std::make_unique<uavmec::eval::TraceWriter>(trace_path);
+  const auto result = uavmec::eval::Evaluate(
+      config, uavmec::eval::HeuristicPolicyFactory(policy, params), options, trace.get());
+
+  uavmec::eval::ReportMeta meta;
+  meta.policy = policy;
+  meta.seed = seed;
+  meta.config_hash = uavmec::config::ConfigHash(config);
+  std::cout << uavmec::eval::ReportTable(result, meta);
+  if (!out_path.empty()) {
+    std::ofstream out(out_path);
+    out << uavmec::eval::ReportJson(result, meta);
+    if (!out) throw std::runtime_error("cannot write report " + out_path);
+  }
+  if (!plot_path.empty()) {
+    uavmec::eval::WriteTrajectoryPlot(plot_path, params, uavmec::sim::Layout::Generate(params),
+                                      result, "UAV trajectories, policy " + policy);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "uavmec_eval: error: %s\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,135 @@
+#include "sim/world.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+
+#include "sim/heuristic_policies.h"
+
+// Counts heap allocations so the test can show that a steady-state slot makes none.
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace uavmec::sim {
+namespace {
+
+struct Rollout {
+  std::vector<float> obs, rewards, terms;
+  std::vector<double> positions;
+};
+
+// Plays replica `r` of a world under the random policy and records everything it emits.
+Rollout Play(const SimParams& p, int replicas, std::uint64_t seed, std::int64_t first, int r) {
+  const Layout layout = Layout::Generate(p);
+  World world(p, layout, replicas);
+  std::vector<RandomPolicy> policies;
+  for (int u = 0; u < p.num_uavs; ++u) policies.emplace_back(p, u, replicas);
+  world.Reset(seed, first);
+  std::vector<std::int64_t> ids(replicas);
+  for (int i = 0; i < replicas; ++i) ids[i] = first + i;
+  for (auto& pol : policies) pol.BeginEpisodes(seed, ids.data());
+  Rollout out;
+  while (!world.Done()) {
+    world.Observe();
+    for (int u = 0; u < p.num_uavs; ++u) {
+      policies[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+      const float* o = world.obs(u) + r * p.ObsDim();
+      out.obs.insert(out.obs.end(), o, o + p.ObsDim());
+    }
+    world.Step();
+    for (int u = 0; u < p.num_uavs; ++u) {
+      out.rewards.push_back(world.reward(u)[r]);
+      const float* t = world.terms(u) + r * kNumRewardTerms;
+      out.terms.insert(out.terms.end(), t, t + kNumRewardTerms);
+      out.positions.push_back(world.sub(u).position(r)[0]);
+      out.positions.push_back(world.sub(u).position(r)[1]);
+    }
+  }
+  return out;
+}
+
+bool SameBits(const Rollout& a, const Rollout& b) {
+  auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  return same(a.obs, b.obs) && same(a.rewards, b.rewards) && same(a.terms, b.terms) &&
+         same(a.positions, b.positions);
+}
+
+TEST(World, SameSeedSameEpisodeBitForBit) {
+  const SimParams p;
+  EXPECT_TRUE(SameBits(Play(p, 4, 11, 0, 2), Play(p, 4, 11, 0, 2)));
+  EXPECT_FALSE(SameBits(Play(p, 4, 11, 0, 2), Play(p, 4, 12, 0, 2)));
+  EXPECT_FALSE(SameBits(Play(p, 4, 11, 0, 2), Play(p, 4, 11, 0, 1)));
+}
+
+TEST(World, AnEpisodeDoesNotDependOnTheBatchItRunsIn) {
+  SimParams p;
+  p.start = StartPosition::kUniform;
+  // Episode 5 as replica 5 of a batch of 8, and alone.
+  EXPECT_TRUE(SameBits(Play(p, 8, 3, 0, 5), Play(p, 1, 3, 5, 0)));
+}
+
+TEST(World, ObservationLayoutAndRanges) {
+  const SimParams p;
+  EXPECT_EQ(p.ObsDim(), 82);
+  const Rollout r = Play(p, 2, 5, 0, 0);
+  for (float v : r.obs) {
+    EXPECT_GE(v, -1.0f);
+    EXPECT_LE(v, 1.0f);
+  }
+}
+
+TEST(World, LayoutAssignsEverySdToTheCellThatContainsIt) {
+  const SimParams p;
+  const Layout layout = Layout::Generate(p);
+  int total = 0;
+  for (int u = 0; u < p.num_uavs; ++u) {
+    const Bounds b = SubAreaBounds(p, u);
+    for (int m : layout.sds_by_uav[u]) {
+      EXPECT_GE(layout.sds[m][0], b.x0);
+      EXPECT_LT(layout.sds[m][0], b.x1);
+      EXPECT_GE(layout.sds[m][1], b.y0);
+      EXPECT_LT(layout.sds[m][1], b.y1);
+    }
+    total += static_cast<int>(layout.sds_by_uav[u].size());
+  }
+  EXPECT_EQ(total, p.num_sds);
+  // The half-open rule on boundaries, and the outer edge to the last cell.
+  EXPECT_EQ(SubAreaOf(p, {500.0, 100.0}), 1);
+  EXPECT_EQ(SubAreaOf(p, {499.999, 100.0}), 0);
+  EXPECT_EQ(SubAreaOf(p, {1000.0, 1000.0}), 3);
+}
+
+TEST(World, SteadyStateSlotsMakeNoHeapAllocation) {
+  const SimParams p;
+  const Layout layout = Layout::Generate(p);
+  World world(p, layout, 16);
+  std::vector<ExpertPolicy> experts;
+  for (int u = 0; u < p.num_uavs; ++u) experts.emplace_back(p, world.sub(u));
+  world.Reset(1, 0);
+  const long before = g_allocations.load();
+  for (int episode = 0; episode < 2; ++episode) {
+    world.Reset(1, 16 * episode);
+    while (!world.Done()) {
+      world.Observe();
+      for (int u = 0; u < p.num_uavs; ++u) {
+        experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+      }
+      world.Step();
+    }
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+}  // namespace
+}  // namespace uavmec::sim
