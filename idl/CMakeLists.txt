@@ -9,7 +9,8 @@ target_include_directories(uavmec_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET uavmec_proto IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
                   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 # Generated code is not ours to keep -Wextra clean.
-set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/config.pb.cc PROPERTIES COMPILE_OPTIONS -w)
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/config.pb.cc ${CMAKE_CURRENT_BINARY_DIR}/checkpoint.pb.cc
+                            PROPERTIES COMPILE_OPTIONS -w)
 
 # DDS topic types (Cyclone idlc); type information is embedded so DDS tools can decode them.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/uavmec.idl)

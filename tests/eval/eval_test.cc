@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "eval/evaluator.h"
 #include "eval/plot.h"
@@ -65,7 +66,9 @@ TEST(Evaluate, ResultsDoNotDependOnReplicas) {
 class TraceTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    path_ = ::testing::TempDir() + "/uavmec_trace_test.jsonl";
+    // ctest runs each test as its own process, possibly in parallel: one file per test.
+    path_ = ::testing::TempDir() + "/uavmec_trace_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".jsonl";
     config_ = config::ParseConfig("scenario { start: START_UNIFORM }");
     params_ = config::ToSimParams(config_);
     EvalOptions o;
@@ -234,7 +237,7 @@ TEST_F(TraceTest, ReportAndPlotAreWritten) {
   double sum = 0;
   for (const auto& u : report["per_uav"]) sum += u["offloads"]["mean"].get<double>();
   EXPECT_NEAR(sum, report["total"]["offloads"]["mean"].get<double>(), 1e-9);
-  const std::string svg = ::testing::TempDir() + "/uavmec_plot_test.svg";
+  const std::string svg = ::testing::TempDir() + "/uavmec_plot_" + std::to_string(getpid()) + ".svg";
   WriteTrajectoryPlot(svg, params_, sim::Layout::Generate(params_), result_, "test");
   std::ifstream in(svg);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -1,0 +1,6 @@
+# DDS transport: RAII over Cyclone DDS entities, QoS profiles, typed readers and writers over the
+# idlc-generated topic types, and validation helpers for inbound samples.
+add_library(uavmec_transport STATIC
+  check.cc entity.cc qos.cc validate.cc)
+target_include_directories(uavmec_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(uavmec_transport PUBLIC uavmec_idl CycloneDDS::ddsc spdlog::spdlog)

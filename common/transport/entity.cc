@@ -1,0 +1,77 @@
+#include "transport/entity.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+#include "transport/check.h"
+#include "transport/qos.h"
+
+namespace uavmec::transport {
+
+Entity& Entity::operator=(Entity&& other) noexcept {
+  if (this != &other) {
+    Reset();
+    handle_ = other.handle_;
+    other.handle_ = 0;
+  }
+  return *this;
+}
+
+void Entity::Reset() noexcept {
+  if (handle_ > 0) {
+    const dds_return_t rc = dds_delete(handle_);
+    // BAD_PARAMETER / ALREADY_DELETED: a parent was deleted first and took this entity with it.
+    if (rc < 0 && rc != DDS_RETCODE_BAD_PARAMETER && rc != DDS_RETCODE_ALREADY_DELETED) {
+      spdlog::warn("dds_delete({}): {}", handle_, dds_strretcode(rc));
+    }
+  }
+  handle_ = 0;
+}
+
+Participant::Participant(dds_domainid_t domain)
+    : entity_(Check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant")) {}
+
+Publisher::Publisher(const Participant& participant, std::string_view partition)
+    : partition_(partition) {
+  const Qos qos = PartitionQos(partition);
+  entity_ = Entity(Check(dds_create_publisher(participant.handle(), qos.get(), nullptr),
+                         "dds_create_publisher"));
+}
+
+Subscriber::Subscriber(const Participant& participant, std::string_view partition)
+    : partition_(partition) {
+  const Qos qos = PartitionQos(partition);
+  entity_ = Entity(Check(dds_create_subscriber(participant.handle(), qos.get(), nullptr),
+                         "dds_create_subscriber"));
+}
+
+RunSession::RunSession(std::string_view run_name, dds_domainid_t domain)
+    : participant_(domain),
+      publisher_(participant_, run_name),
+      subscriber_(participant_, run_name) {}
+
+WaitSet::WaitSet(const Participant& participant)
+    : entity_(Check(dds_create_waitset(participant.handle()), "dds_create_waitset")) {}
+
+void WaitSet::Attach(dds_entity_t condition, dds_attach_t token) {
+  Check(dds_waitset_attach(entity_.handle(), condition, token), "dds_waitset_attach");
+  ++attached_;
+}
+
+void WaitSet::Detach(dds_entity_t condition) {
+  Check(dds_waitset_detach(entity_.handle(), condition), "dds_waitset_detach");
+  --attached_;
+}
+
+std::vector<dds_attach_t> WaitSet::Wait(dds_duration_t timeout) {
+  std::vector<dds_attach_t> triggered(attached_ == 0 ? 1 : attached_);
+  const dds_return_t n =
+      Check(dds_waitset_wait(entity_.handle(), triggered.data(), triggered.size(), timeout),
+            "dds_waitset_wait");
+  // n counts all triggered conditions, possibly more than fit; only the first size() are filled.
+  triggered.resize(std::min<size_t>(static_cast<size_t>(n), triggered.size()));
+  return triggered;
+}
+
+}  // namespace uavmec::transport

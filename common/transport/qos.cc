@@ -1,0 +1,138 @@
+#include "transport/qos.h"
+
+#include <new>
+#include <stdexcept>
+#include <string>
+
+namespace uavmec::transport {
+
+Qos::Qos() : qos_(dds_create_qos()) {
+  if (qos_ == nullptr) throw std::bad_alloc();
+}
+
+Qos::~Qos() {
+  if (qos_ != nullptr) dds_delete_qos(qos_);
+}
+
+Qos::Qos(Qos&& other) noexcept : qos_(other.qos_) { other.qos_ = nullptr; }
+
+Qos& Qos::operator=(Qos&& other) noexcept {
+  if (this != &other) {
+    if (qos_ != nullptr) dds_delete_qos(qos_);
+    qos_ = other.qos_;
+    other.qos_ = nullptr;
+  }
+  return *this;
+}
+
+namespace {
+
+Qos Reliable() {
+  Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kMaxBlockingTime);
+  return q;
+}
+
+// Transient-local, where what a late joiner receives is set by the durability service's history,
+// not by the writer's history QoS (DDS_NOTES.md).
+Qos LatestValueWriter() {
+  Qos q = Reliable();
+  dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
+                              DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_writer_data_lifecycle(q.get(), false);
+  return q;
+}
+
+Qos LatestValueReader() {
+  Qos q = Reliable();
+  dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+  return q;
+}
+
+Qos Status() {
+  Qos q;
+  dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
+  return q;
+}
+
+Qos UavState(dds_duration_t deadline) {
+  Qos q = Reliable();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kUavStateDepth);
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
+  dds_qset_deadline(q.get(), deadline);
+  return q;
+}
+
+}  // namespace
+
+Qos TrajectoryWriterQos() {
+  Qos q = Reliable();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kTrajectoryWriterDepth);
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
+  return q;
+}
+
+Qos TrajectoryReaderQos() {
+  Qos q = Reliable();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  dds_qset_resource_limits(q.get(), kTrajectoryReaderMaxSamples, DDS_LENGTH_UNLIMITED,
+                           kTrajectoryReaderMaxPerInstance);
+  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
+  return q;
+}
+
+Qos WeightsWriterQos() { return LatestValueWriter(); }
+Qos WeightsReaderQos() { return LatestValueReader(); }
+
+Qos ExpertWriterQos() {
+  Qos q = Reliable();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  dds_qset_resource_limits(q.get(), kExpertWriterMaxSamples, DDS_LENGTH_UNLIMITED,
+                           kExpertWriterMaxSamples);
+  return q;
+}
+
+Qos ExpertReaderQos() {
+  Qos q = Reliable();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
+  dds_qset_resource_limits(q.get(), kExpertReaderMaxSamples, DDS_LENGTH_UNLIMITED,
+                           kExpertReaderMaxSamples);
+  return q;
+}
+
+Qos UavStateWriterQos(dds_duration_t deadline) { return UavState(deadline); }
+Qos UavStateReaderQos(dds_duration_t deadline) { return UavState(deadline); }
+
+Qos RunInfoWriterQos() { return LatestValueWriter(); }
+Qos RunInfoReaderQos() { return LatestValueReader(); }
+
+Qos StatusWriterQos() { return Status(); }
+Qos StatusReaderQos() { return Status(); }
+
+bool IsValidPartitionName(std::string_view name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+Qos PartitionQos(std::string_view name) {
+  if (!IsValidPartitionName(name)) {
+    throw std::invalid_argument("invalid run (partition) name '" + std::string(name) +
+                                "': use 1-64 letters, digits, '_', '-' or '.'");
+  }
+  Qos q;
+  const std::string terminated(name);
+  dds_qset_partition1(q.get(), terminated.c_str());
+  return q;
+}
+
+}  // namespace uavmec::transport

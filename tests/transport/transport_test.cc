@@ -1,0 +1,592 @@
+// DDS transport tests on the loopback profile. Each test process uses its own domain id and each
+// test its own run name (partition), so that parallel ctest runs and other DDS processes on the
+// host cannot cross-talk.
+#include <gtest/gtest.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "test_util.h"
+#include "transport/check.h"
+#include "transport/endpoint.h"
+#include "transport/entity.h"
+#include "transport/qos.h"
+#include "transport/sequence.h"
+#include "transport/validate.h"
+
+extern char** environ;
+
+namespace uavmec::transport {
+namespace {
+
+using testing::SmallDims;
+using testing::ToVector;
+using testing::TrajectoryData;
+using testing::WeightsData;
+
+constexpr dds_duration_t kMatchTimeout = DDS_SECS(3);
+constexpr dds_duration_t kDataTimeout = DDS_SECS(3);
+// How long to wait for something that must not happen.
+constexpr dds_duration_t kAbsenceWait = DDS_MSECS(300);
+
+std::string ProfileUri(const char* file) {
+  return std::string("file://") + UAVMEC_SOURCE_DIR + "/deploy/dds/" + file;
+}
+
+// A domain id of this process, in [10, 210): away from the default domain 0 that running processes
+// use; high ids with MaxAutoParticipantIndex 100 still map to valid ports.
+dds_domainid_t TestDomain() { return 10 + static_cast<dds_domainid_t>(getpid() % 200); }
+
+// A run name unique to this process and test.
+std::string RunName(const std::string& suffix = "") {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  return "t" + std::to_string(getpid()) + "_" + info->name() + suffix;
+}
+
+class TransportTest : public ::testing::Test {
+ protected:
+  // The domain reads CYCLONEDDS_URI when its first participant is created; no participant outlives
+  // a test, so each test starts from this profile.
+  void SetUp() override { setenv("CYCLONEDDS_URI", ProfileUri("loopback.xml").c_str(), 1); }
+};
+
+// Publishes `sent` from one participant and receives it on another; returns what was received.
+// `check` runs on the loaned sample.
+template <typename T, typename Check>
+void RoundTrip(const std::string& run, const T& sent, Check check) {
+  RunSession a(run, TestDomain());
+  RunSession b(run, TestDomain());
+  Writer<T> writer(a.publisher());
+  Reader<T> reader(b.subscriber());
+  ASSERT_TRUE(writer.WaitForMatch(kMatchTimeout));
+  ASSERT_TRUE(reader.WaitForMatch(kMatchTimeout));
+  writer.Write(sent);
+  ASSERT_TRUE(reader.WaitForData(kDataTimeout));
+  const size_t n = reader.Take([&](const T& got, const dds_sample_info_t& info) {
+    EXPECT_EQ(info.instance_state, DDS_IST_ALIVE);
+    check(got);
+  });
+  EXPECT_EQ(n, 1u);
+}
+
+TEST_F(TransportTest, TrajectoryRoundTrip) {
+  const TrajectoryData data(SmallDims());
+  RoundTrip(RunName(), data.sample, [&](const uavmec_Trajectory& got) {
+    EXPECT_STREQ(got.run_id, "test_run");
+    EXPECT_EQ(got.group, 7u);
+    EXPECT_EQ(got.uav, 1u);
+    EXPECT_EQ(got.replicas, 3u);
+    EXPECT_EQ(got.episode, 96u);
+    EXPECT_EQ(got.policy_version, 4u);
+    EXPECT_EQ(got.fragment_seq, 2u);
+    EXPECT_EQ(got.steps, 12u);
+    EXPECT_EQ(got.obs_dim, 5u);
+    EXPECT_EQ(got.flight_dim, 2u);
+    EXPECT_EQ(got.alloc_dim, 3u);
+    EXPECT_EQ(ToVector(got.obs), data.obs);
+    EXPECT_EQ(ToVector(got.a1), data.a1);
+    EXPECT_EQ(ToVector(got.a2), data.a2);
+    EXPECT_EQ(ToVector(got.logp_flight), data.logp_flight);
+    EXPECT_EQ(ToVector(got.logp_alloc), data.logp_alloc);
+    EXPECT_EQ(ToVector(got.reward), data.reward);
+    EXPECT_EQ(ToVector(got.reward_terms), data.reward_terms);
+    EXPECT_EQ(ToVector(got.done), data.done);
+    EXPECT_EQ(ToVector(got.offloads), data.offloads);
+    EXPECT_EQ(ToVector(got.violations), data.violations);
+    EXPECT_EQ(ToVector(got.f_total), data.f_total);
+    EXPECT_EQ(ToVector(got.t_total), data.t_total);
+    EXPECT_EQ(ToVector(got.e_move), data.e_move);
+    EXPECT_EQ(ToVector(got.e_comp), data.e_comp);
+    EXPECT_TRUE(CheckTrajectory(got, SmallDims()).ok());
+  });
+}
+
+TEST_F(TransportTest, PolicyWeightsRoundTrip) {
+  const WeightsData data(SmallDims(), 1, 9);
+  RoundTrip(RunName(), data.sample, [&](const uavmec_PolicyWeights& got) {
+    EXPECT_EQ(got.uav, 1u);
+    EXPECT_EQ(got.version, 9u);
+    EXPECT_EQ(ToVector(got.flight_shape), data.flight_shape);
+    EXPECT_EQ(ToVector(got.alloc_shape), data.alloc_shape);
+    EXPECT_EQ(ToVector(got.flight_params), data.flight_params);
+    EXPECT_EQ(ToVector(got.alloc_params), data.alloc_params);
+    EXPECT_EQ(ToVector(got.obs_mean), data.obs_mean);
+    EXPECT_EQ(ToVector(got.obs_var), data.obs_var);
+    EXPECT_TRUE(CheckPolicyWeights(got, SmallDims()).ok());
+  });
+}
+
+TEST_F(TransportTest, ExpertSamplesRoundTrip) {
+  const RunDims dims = SmallDims();
+  const std::vector<float> obs = testing::Ramp(6 * dims.obs_dim, 2);
+  const std::vector<float> a1 = testing::Ramp(6 * dims.flight_dim, -1);
+  const std::vector<float> a2 = testing::Ramp(6 * dims.alloc_dim, 0);
+  uavmec_ExpertSamples sent{};
+  sent.uav = 0;
+  sent.seq = 3;
+  sent.count = 6;
+  sent.obs_dim = dims.obs_dim;
+  sent.flight_dim = dims.flight_dim;
+  sent.alloc_dim = dims.alloc_dim;
+  BindSequence(&sent.obs, obs, uavmec_kMaxObsFloats, "obs");
+  BindSequence(&sent.a1, a1, uavmec_kMaxFlightFloats, "a1");
+  BindSequence(&sent.a2, a2, uavmec_kMaxAllocFloats, "a2");
+  RoundTrip(RunName(), sent, [&](const uavmec_ExpertSamples& got) {
+    EXPECT_EQ(got.seq, 3u);
+    EXPECT_EQ(got.count, 6u);
+    EXPECT_EQ(ToVector(got.obs), obs);
+    EXPECT_EQ(ToVector(got.a1), a1);
+    EXPECT_EQ(ToVector(got.a2), a2);
+    EXPECT_TRUE(CheckExpertSamples(got, dims).ok());
+  });
+}
+
+TEST_F(TransportTest, UavStateRoundTrip) {
+  const std::vector<float> positions = {10, 20, 30.5f, 40, 250, 499.75f};
+  uavmec_UavState sent{};
+  sent.group = 2;
+  sent.uav = 1;
+  sent.episode = 48;
+  sent.slot = 4;
+  sent.replicas = 3;
+  BindSequence(&sent.positions, positions, uavmec_kMaxPositionFloats, "positions");
+  RoundTrip(RunName(), sent, [&](const uavmec_UavState& got) {
+    EXPECT_EQ(got.group, 2u);
+    EXPECT_EQ(got.uav, 1u);
+    EXPECT_EQ(got.episode, 48u);
+    EXPECT_EQ(got.slot, 4u);
+    EXPECT_EQ(ToVector(got.positions), positions);
+    EXPECT_TRUE(CheckUavState(got, SmallDims()).ok());
+  });
+}
+
+TEST_F(TransportTest, RunInfoRoundTripWithCopies) {
+  auto sent = std::make_unique<uavmec_RunInfo>();  // 64 KiB of inline config text
+  std::memset(sent.get(), 0, sizeof(*sent));
+  std::snprintf(sent->run_id, sizeof(sent->run_id), "%s", "run42");
+  sent->protocol_version = uavmec_kProtocolVersion;
+  sent->config_hash = 0x0123456789abcdefULL;
+  sent->num_uavs = 4;
+  sent->obs_dim = 82;
+  sent->flight_dim = 2;
+  sent->alloc_dim = 5;
+  sent->slots = 30;
+  sent->replicas = 16;
+  const std::string text = "scenario { num_uavs: 4 }\n" + std::string(40000, 'x');
+  std::snprintf(sent->config_text, sizeof(sent->config_text), "%s", text.c_str());
+
+  RunSession a(RunName(), TestDomain());
+  RunSession b(RunName(), TestDomain());
+  Writer<uavmec_RunInfo> writer(a.publisher());
+  writer.Write(*sent);
+  // Transient-local: a reader created after the write still gets it.
+  Reader<uavmec_RunInfo> reader(b.subscriber());
+  ASSERT_TRUE(reader.WaitForData(kDataTimeout));
+  std::vector<Sample<uavmec_RunInfo>> got = reader.TakeCopies(4);
+  ASSERT_EQ(got.size(), 1u);
+  const uavmec_RunInfo& info = got[0].data();
+  EXPECT_STREQ(info.run_id, "run42");
+  EXPECT_EQ(info.config_hash, 0x0123456789abcdefULL);
+  EXPECT_EQ(info.obs_dim, 82u);
+  EXPECT_EQ(info.replicas, 16u);
+  EXPECT_EQ(std::string(info.config_text), text);
+  EXPECT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
+  EXPECT_EQ(RunDims::FromRunInfo(info).steps(), 480u);
+  // The copy owns its data: moving it keeps the content and leaves nothing to double-free.
+  Sample<uavmec_RunInfo> moved = std::move(got[0]);
+  EXPECT_EQ(moved.data().alloc_dim, 5u);
+}
+
+TEST_F(TransportTest, StatusRoundTrips) {
+  uavmec_LearnerStatus learner{};
+  std::snprintf(learner.process_id, sizeof(learner.process_id), "%s", "learner@host:1");
+  learner.version = 12;
+  learner.episodes = 3000;
+  learner.env_steps = 1ULL << 40;
+  learner.expert_samples = 1920;
+  learner.expert_capacity = 1920;
+  learner.expert_full = true;
+  learner.dropped_non_finite = 2;
+  learner.fragment_gaps = 1;
+  RoundTrip(RunName("_l"), learner, [](const uavmec_LearnerStatus& got) {
+    EXPECT_STREQ(got.process_id, "learner@host:1");
+    EXPECT_EQ(got.version, 12u);
+    EXPECT_EQ(got.env_steps, 1ULL << 40);
+    EXPECT_TRUE(got.expert_full);
+    EXPECT_EQ(got.dropped_non_finite, 2u);
+    EXPECT_EQ(got.fragment_gaps, 1u);
+  });
+
+  uavmec_WorkerStatus worker{};
+  std::snprintf(worker.process_id, sizeof(worker.process_id), "%s", "worker@host:2");
+  worker.group = 3;
+  worker.uav = 2;
+  worker.episode = 160;
+  worker.version = 11;
+  worker.timeouts = 5;
+  RoundTrip(RunName("_w"), worker, [](const uavmec_WorkerStatus& got) {
+    EXPECT_STREQ(got.process_id, "worker@host:2");
+    EXPECT_EQ(got.group, 3u);
+    EXPECT_EQ(got.uav, 2u);
+    EXPECT_EQ(got.episode, 160u);
+    EXPECT_EQ(got.version, 11u);
+    EXPECT_EQ(got.timeouts, 5u);
+  });
+}
+
+TEST_F(TransportTest, LateJoinerGetsLatestWeightsPerUav) {
+  RunSession learner(RunName(), TestDomain());
+  Writer<uavmec_PolicyWeights> writer(learner.publisher());
+  for (uint32_t version = 1; version <= 3; ++version) {
+    writer.Write(WeightsData(SmallDims(), 0, version).sample);
+  }
+  writer.Write(WeightsData(SmallDims(), 1, 7).sample);
+
+  RunSession worker(RunName(), TestDomain());
+  Reader<uavmec_PolicyWeights> reader(worker.subscriber());
+  ASSERT_TRUE(reader.WaitForData(kDataTimeout));
+  // Historical data may arrive in more than one batch; collect until nothing more comes.
+  std::vector<std::pair<uint32_t, uint32_t>> got;  // (uav, version)
+  do {
+    reader.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t&) {
+      got.emplace_back(w.uav, w.version);
+      EXPECT_EQ(ToVector(w.flight_params), WeightsData(SmallDims(), w.uav, 0).flight_params);
+    });
+  } while (reader.WaitForData(kAbsenceWait));
+  std::sort(got.begin(), got.end());
+  const std::vector<std::pair<uint32_t, uint32_t>> expected = {{0, 3}, {1, 7}};
+  EXPECT_EQ(got, expected);
+}
+
+TEST_F(TransportTest, DeadLearnersWeightsStayUndisposed) {
+  RunSession worker(RunName(), TestDomain());
+  Reader<uavmec_PolicyWeights> reader(worker.subscriber());
+  {
+    RunSession learner(RunName(), TestDomain());
+    Writer<uavmec_PolicyWeights> writer(learner.publisher());
+    ASSERT_TRUE(writer.WaitForMatch(kMatchTimeout));
+    writer.Write(WeightsData(SmallDims(), 0, 5).sample);
+    ASSERT_TRUE(reader.WaitForData(kDataTimeout));
+  }
+  ASSERT_TRUE(internal::PollUntil([&] { return reader.MatchedWriters() == 0 ? 1u : 0u; }, 1,
+                                  kMatchTimeout));
+  const size_t n = reader.Take([](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
+    EXPECT_EQ(w.version, 5u);
+    // writer_data_lifecycle(autodispose = false): no writers left, but not disposed.
+    EXPECT_EQ(info.instance_state, DDS_IST_NOT_ALIVE_NO_WRITERS);
+  });
+  EXPECT_EQ(n, 1u);
+}
+
+TEST_F(TransportTest, PartitionsIsolateRuns) {
+  RunSession run_a(RunName("_a"), TestDomain());
+  RunSession run_a_peer(RunName("_a"), TestDomain());
+  RunSession run_b(RunName("_b"), TestDomain());
+  Writer<uavmec_UavState> writer(run_a.publisher());
+  Reader<uavmec_UavState> same_run(run_a_peer.subscriber());
+  Reader<uavmec_UavState> other_run(run_b.subscriber());
+  ASSERT_TRUE(same_run.WaitForMatch(kMatchTimeout));
+  EXPECT_FALSE(other_run.WaitForMatch(kAbsenceWait));
+  EXPECT_EQ(writer.MatchedReaders(), 1u);
+
+  const std::vector<float> positions = {1, 2};
+  uavmec_UavState state{};
+  state.replicas = 1;
+  BindSequence(&state.positions, positions, uavmec_kMaxPositionFloats, "positions");
+  writer.Write(state);
+  EXPECT_TRUE(same_run.WaitForData(kDataTimeout));
+  EXPECT_EQ(same_run.Take([](const uavmec_UavState&, const dds_sample_info_t&) {}), 1u);
+  EXPECT_FALSE(other_run.WaitForData(kAbsenceWait));
+  EXPECT_EQ(other_run.Take([](const uavmec_UavState&, const dds_sample_info_t&) {}), 0u);
+}
+
+TEST_F(TransportTest, WildcardRunNamesAreRefused) {
+  Participant participant(TestDomain());
+  EXPECT_THROW(Publisher(participant, "run*"), std::invalid_argument);
+  EXPECT_THROW(Subscriber(participant, "r?n"), std::invalid_argument);
+  EXPECT_THROW(Publisher(participant, ""), std::invalid_argument);
+  EXPECT_NO_THROW(Publisher(participant, "run-42_a.b"));
+}
+
+TEST_F(TransportTest, OverBoundSequenceFailsWithErrorAndWriterStillWorks) {
+  RunSession a(RunName(), TestDomain());
+  RunSession b(RunName(), TestDomain());
+  Writer<uavmec_UavState> writer(a.publisher());
+  Reader<uavmec_UavState> reader(b.subscriber());
+  ASSERT_TRUE(writer.WaitForMatch(kMatchTimeout));
+
+  // Bypasses BindSequence (which would refuse) to reach the DDS serialiser's own bound check.
+  std::vector<float> too_many(uavmec_kMaxPositionFloats + 1, 1.0f);
+  uavmec_UavState state{};
+  state.replicas = 1;
+  state.positions._buffer = too_many.data();
+  state.positions._length = state.positions._maximum = static_cast<uint32_t>(too_many.size());
+  try {
+    writer.Write(state);
+    FAIL() << "over-bound write succeeded";
+  } catch (const DdsError& e) {
+    EXPECT_EQ(e.code(), DDS_RETCODE_BAD_PARAMETER);
+    EXPECT_NE(std::string(e.what()).find("dds_write(UavState)"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(reader.WaitForData(kAbsenceWait));
+
+  state.positions._length = state.positions._maximum = uavmec_kMaxPositionFloats;  // at the bound
+  writer.Write(state);
+  ASSERT_TRUE(reader.WaitForData(kDataTimeout));
+  EXPECT_EQ(reader.Take([](const uavmec_UavState& s, const dds_sample_info_t&) {
+    EXPECT_EQ(s.positions._length, uavmec_kMaxPositionFloats);
+  }),
+            1u);
+}
+
+TEST(SequenceTest, BindRefusesNullWithLength) {
+  dds_sequence_float seq{};
+  EXPECT_THROW(BindSequence(&seq, static_cast<const float*>(nullptr), 3, 10, "obs"),
+               std::invalid_argument);
+  EXPECT_EQ(seq._length, 0u);  // left unchanged
+  EXPECT_EQ(seq._buffer, nullptr);
+  try {
+    BindSequence(&seq, static_cast<const float*>(nullptr), 3, 10, "obs");
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("obs"), std::string::npos);
+  }
+}
+
+TEST(SequenceTest, BindRefusesOverBound) {
+  const std::vector<float> v(11, 0.0f);
+  dds_sequence_float seq{};
+  EXPECT_THROW(BindSequence(&seq, v, 10, "a2"), std::invalid_argument);
+  EXPECT_EQ(seq._buffer, nullptr);
+  EXPECT_NO_THROW(BindSequence(&seq, v, 11, "a2"));
+  EXPECT_EQ(seq._length, 11u);
+}
+
+TEST(SequenceTest, BindPointsAtVectorWithoutOwnership) {
+  const std::vector<float> v = {1, 2, 3};
+  dds_sequence_float seq{};
+  BindSequence(&seq, v, 10, "x");
+  EXPECT_EQ(seq._buffer, v.data());
+  EXPECT_EQ(seq._length, 3u);
+  EXPECT_EQ(seq._maximum, 3u);
+  EXPECT_FALSE(seq._release);
+
+  const std::vector<float> empty;
+  BindSequence(&seq, empty, 10, "x");
+  EXPECT_EQ(seq._length, 0u);
+  EXPECT_EQ(seq._buffer, nullptr);
+  EXPECT_TRUE(View(seq).empty());
+}
+
+TEST(CheckTest, NegativeCodesThrowWithTheirName) {
+  EXPECT_EQ(Check(5, "x"), 5);
+  EXPECT_EQ(Check(DDS_RETCODE_OK, "x"), DDS_RETCODE_OK);
+  try {
+    Check(DDS_RETCODE_TIMEOUT, "dds_write(Trajectory)");
+    FAIL();
+  } catch (const DdsError& e) {
+    EXPECT_EQ(e.code(), DDS_RETCODE_TIMEOUT);
+    EXPECT_EQ(std::string(e.what()),
+              std::string("dds_write(Trajectory): ") + dds_strretcode(DDS_RETCODE_TIMEOUT));
+  }
+}
+
+TEST(QosTest, ProfilesCarryTheDesignedPolicies) {
+  dds_durability_kind_t durability;
+  dds_history_kind_t history;
+  int32_t depth;
+  dds_reliability_kind_t reliability;
+  dds_duration_t blocking;
+  bool autodispose = true;
+
+  const Qos weights = WeightsWriterQos();
+  ASSERT_TRUE(dds_qget_durability(weights.get(), &durability));
+  EXPECT_EQ(durability, DDS_DURABILITY_TRANSIENT_LOCAL);
+  ASSERT_TRUE(dds_qget_writer_data_lifecycle(weights.get(), &autodispose));
+  EXPECT_FALSE(autodispose);
+  dds_duration_t cleanup;
+  int32_t max_samples, max_instances, max_per_instance;
+  ASSERT_TRUE(dds_qget_durability_service(weights.get(), &cleanup, &history, &depth, &max_samples,
+                                          &max_instances, &max_per_instance));
+  EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
+  EXPECT_EQ(depth, 1);
+
+  const Qos trajectory = TrajectoryWriterQos();
+  ASSERT_TRUE(dds_qget_history(trajectory.get(), &history, &depth));
+  EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
+  EXPECT_GE(depth, 8);
+  dds_liveliness_kind_t liveliness;
+  dds_duration_t lease;
+  ASSERT_TRUE(dds_qget_liveliness(trajectory.get(), &liveliness, &lease));
+  EXPECT_EQ(liveliness, DDS_LIVELINESS_AUTOMATIC);
+  EXPECT_EQ(lease, DDS_SECS(1));
+
+  const Qos expert = ExpertWriterQos();
+  ASSERT_TRUE(dds_qget_history(expert.get(), &history, &depth));
+  EXPECT_EQ(history, DDS_HISTORY_KEEP_ALL);
+  ASSERT_TRUE(
+      dds_qget_resource_limits(expert.get(), &max_samples, &max_instances, &max_per_instance));
+  EXPECT_GT(max_samples, 0);
+
+  const Qos status = StatusWriterQos();
+  ASSERT_TRUE(dds_qget_reliability(status.get(), &reliability, &blocking));
+  EXPECT_EQ(reliability, DDS_RELIABILITY_BEST_EFFORT);
+}
+
+// ---- Across processes: the loopback profile's discovery, transient-local and liveliness over
+// RTPS.
+
+constexpr char kChildEnv[] = "UAVMEC_TRANSPORT_CHILD";
+
+// The child half of CrossProcess below (kept out of ctest by its FILTER; it fails on its own): publishes weights for uav 3
+// and holds a Trajectory writer, then waits to be killed.
+TEST(CrossProcessChild, PublishWeightsAndWait) {
+  const char* spec = std::getenv(kChildEnv);
+  ASSERT_NE(spec, nullptr) << "only run as the child of CrossProcess tests";
+  char run[128];
+  int domain = 0;
+  ASSERT_EQ(std::sscanf(spec, "%127s %d", run, &domain), 2);
+  RunSession session(run, domain);
+  Writer<uavmec_PolicyWeights> weights(session.publisher());
+  weights.Write(WeightsData(SmallDims(), 1, 42).sample);
+  // Created after the write: the parent takes its match as "the weights are out".
+  Writer<uavmec_Trajectory> trajectories(session.publisher());
+  std::this_thread::sleep_for(std::chrono::seconds(20));  // the parent kills it well before
+}
+
+TEST_F(TransportTest, CrossProcessLateJoinerAndLiveliness) {
+  const std::string run = RunName();
+  const std::string spec = std::string(kChildEnv) + "=" + run + " " + std::to_string(TestDomain());
+  std::vector<std::string> env_storage = {spec};
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, kChildEnv, std::strlen(kChildEnv)) != 0) env_storage.emplace_back(*e);
+  }
+  std::vector<char*> env;
+  for (auto& s : env_storage) env.push_back(s.data());
+  env.push_back(nullptr);
+  std::string self = "/proc/self/exe";
+  std::string filter = "--gtest_filter=CrossProcessChild.PublishWeightsAndWait";
+  char* argv[] = {self.data(), filter.data(), nullptr};
+  pid_t child = 0;
+  ASSERT_EQ(posix_spawn(&child, "/proc/self/exe", nullptr, nullptr, argv, env.data()), 0);
+
+  {
+    RunSession session(run, TestDomain());
+    Reader<uavmec_Trajectory> trajectories(session.subscriber());
+    // The child's trajectory writer matching means it has also written its weights by now (it
+    // writes them first), so the weights reader below joins late.
+    ASSERT_TRUE(trajectories.WaitForMatch(DDS_SECS(10)));
+    Reader<uavmec_PolicyWeights> weights(session.subscriber());
+    ASSERT_TRUE(weights.WaitForData(DDS_SECS(5)));
+    EXPECT_EQ(weights.Take([](const uavmec_PolicyWeights& w, const dds_sample_info_t&) {
+      EXPECT_EQ(w.uav, 1u);
+      EXPECT_EQ(w.version, 42u);
+      EXPECT_TRUE(CheckPolicyWeights(w, SmallDims()).ok());
+    }),
+              1u);
+    ASSERT_TRUE(internal::PollUntil(
+        [&] { return static_cast<uint32_t>(trajectories.LivelinessChanged().alive_count); }, 1,
+        DDS_SECS(5)));
+
+    // kill -9: no clean unregister, so only the 1 s automatic liveliness lease can reveal it.
+    const dds_time_t killed_at = dds_time();
+    ASSERT_EQ(kill(child, SIGKILL), 0);
+    ASSERT_TRUE(internal::PollUntil(
+        [&] { return trajectories.LivelinessChanged().alive_count == 0 ? 1u : 0u; }, 1,
+        DDS_SECS(3)));
+    const double seen_after_s = static_cast<double>(dds_time() - killed_at) / DDS_NSECS_IN_SEC;
+    EXPECT_LT(seen_after_s, 2.0);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(status));
+}
+
+// A non-loopback interface that can multicast, or "" if the host has none.
+std::string MulticastInterface() {
+  std::string name;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return name;
+  for (const ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
+    if (a->ifa_addr != nullptr && a->ifa_addr->sa_family == AF_INET && (a->ifa_flags & IFF_UP) &&
+        (a->ifa_flags & IFF_MULTICAST) && !(a->ifa_flags & IFF_LOOPBACK)) {
+      name = a->ifa_name;
+      break;
+    }
+  }
+  freeifaddrs(list);
+  return name;
+}
+
+TEST_F(TransportTest, LanProfileNeedsTheInterfaceVariable) {
+  setenv("CYCLONEDDS_URI", ProfileUri("lan.xml").c_str(), 1);
+  unsetenv("UAVMEC_DDS_INTERFACE");
+  // ${UAVMEC_DDS_INTERFACE:?...}: unset is an error at participant creation, not a silent default.
+  EXPECT_THROW(Participant participant(TestDomain()), DdsError);
+
+  const std::string interface = MulticastInterface();
+  if (interface.empty()) GTEST_SKIP() << "no multicast-capable interface on this host";
+  setenv("UAVMEC_DDS_INTERFACE", interface.c_str(), 1);
+  {
+    RunSession a(RunName(), TestDomain());
+    RunSession b(RunName(), TestDomain());
+    Writer<uavmec_WorkerStatus> writer(a.publisher());
+    Reader<uavmec_WorkerStatus> reader(b.subscriber());
+    EXPECT_TRUE(writer.WaitForMatch(kMatchTimeout)) << "on " << interface;
+  }
+  unsetenv("UAVMEC_DDS_INTERFACE");
+}
+
+TEST_F(TransportTest, UnicastPeersTemplateOnceFilledInWorks) {
+  // What a user does with the template: put the real peer addresses in (here: this host).
+  std::ifstream in(std::string(UAVMEC_SOURCE_DIR) + "/deploy/dds/unicast_peers.xml");
+  ASSERT_TRUE(in.good());
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string filled = buffer.str();
+  for (size_t at = filled.find("192.0.2."); at != std::string::npos;
+       at = filled.find("192.0.2.", at)) {
+    size_t end = at + 8;
+    while (end < filled.size() && std::isdigit(static_cast<unsigned char>(filled[end]))) ++end;
+    if (end == at + 8) {  // "192.0.2.x" in the prose
+      at = end;
+      continue;
+    }
+    filled.replace(at, end - at, "127.0.0.1");
+  }
+  ASSERT_NE(filled, buffer.str());
+  const std::string path = "/tmp/uavmec_unicast_peers_" + std::to_string(getpid()) + ".xml";
+  std::ofstream(path) << filled;
+  setenv("CYCLONEDDS_URI", ("file://" + path).c_str(), 1);
+  setenv("UAVMEC_DDS_INTERFACE", "lo", 1);
+  {
+    RunSession a(RunName(), TestDomain());
+    RunSession b(RunName(), TestDomain());
+    Writer<uavmec_WorkerStatus> writer(a.publisher());
+    Reader<uavmec_WorkerStatus> reader(b.subscriber());
+    EXPECT_TRUE(writer.WaitForMatch(kMatchTimeout));
+  }
+  unsetenv("UAVMEC_DDS_INTERFACE");
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace uavmec::transport

@@ -1,0 +1,174 @@
+// Validation helpers: each check must catch its fault, name the field, and pass a valid sample.
+#include "transport/validate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "test_util.h"
+
+namespace uavmec::transport {
+namespace {
+
+using testing::SmallDims;
+using testing::TrajectoryData;
+using testing::WeightsData;
+
+bool Mentions(const SampleCheck& c, const std::string& field) {
+  return c.message().find(field) != std::string::npos;
+}
+
+TEST(ValidateTest, ValidTrajectoryPasses) {
+  const TrajectoryData data(SmallDims());
+  const SampleCheck c = CheckTrajectory(data.sample, SmallDims());
+  EXPECT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c.cause(), RejectCause::kNone);
+  EXPECT_TRUE(c.message().empty());
+}
+
+TEST(ValidateTest, TrajectoryNaNIsNonFinite) {
+  TrajectoryData data(SmallDims());
+  data.obs[17] = std::numeric_limits<float>::quiet_NaN();
+  const SampleCheck c = CheckTrajectory(data.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kNonFinite);
+  EXPECT_TRUE(Mentions(c, "obs: element 17")) << c.message();
+
+  TrajectoryData inf(SmallDims());
+  inf.e_move[2] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(CheckTrajectory(inf.sample, SmallDims()).cause(), RejectCause::kNonFinite);
+}
+
+TEST(ValidateTest, TrajectoryShortSequenceIsDims) {
+  TrajectoryData data(SmallDims());
+  data.sample.a2._length -= 1;
+  const SampleCheck c = CheckTrajectory(data.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kDims);
+  EXPECT_TRUE(Mentions(c, "a2: length 35, expected 36")) << c.message();
+}
+
+TEST(ValidateTest, TrajectoryDimsMustMatchRunInfo) {
+  TrajectoryData data(SmallDims());
+  RunDims other = SmallDims();
+  other.obs_dim = 6;
+  const SampleCheck c = CheckTrajectory(data.sample, other);
+  EXPECT_EQ(c.cause(), RejectCause::kDims);
+  EXPECT_TRUE(Mentions(c, "obs_dim")) << c.message();
+
+  other = SmallDims();
+  other.slots = 5;  // steps 12 != 3 x 5
+  EXPECT_TRUE(Mentions(CheckTrajectory(data.sample, other), "steps"));
+}
+
+TEST(ValidateTest, TrajectoryRangeChecks) {
+  TrajectoryData data(SmallDims());
+  data.sample.uav = 2;  // num_uavs is 2
+  SampleCheck c = CheckTrajectory(data.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "uav")) << c.message();
+
+  TrajectoryData flags(SmallDims());
+  flags.done[0] = 2;
+  c = CheckTrajectory(flags.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "done")) << c.message();
+}
+
+TEST(ValidateTest, NullBufferWithLengthIsRejected) {
+  TrajectoryData data(SmallDims());
+  data.sample.reward._buffer = nullptr;  // a forged sample; View() must not dereference it
+  const SampleCheck c = CheckTrajectory(data.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kDims);
+  EXPECT_TRUE(Mentions(c, "reward")) << c.message();
+}
+
+TEST(ValidateTest, FirstFailureWins) {
+  SampleCheck c;
+  c.Below("uav", 5, 4).Equal("obs_dim", 1, 2);
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_EQ(c.message(), "uav: 5 not below 4");
+  EXPECT_STREQ(RejectCauseName(c.cause()), "range");
+}
+
+TEST(ValidateTest, PolicyWeightsChecks) {
+  WeightsData good(SmallDims(), 1, 3);
+  EXPECT_TRUE(CheckPolicyWeights(good.sample, SmallDims()).ok())
+      << CheckPolicyWeights(good.sample, SmallDims()).message();
+
+  WeightsData shape(SmallDims(), 1, 3);
+  shape.alloc_shape.back() = 4;  // alloc_dim is 3
+  SampleCheck c = CheckPolicyWeights(shape.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kDims);
+  EXPECT_TRUE(Mentions(c, "alloc_shape")) << c.message();
+
+  WeightsData var(SmallDims(), 1, 3);
+  var.obs_var[0] = -1;
+  c = CheckPolicyWeights(var.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "obs_var")) << c.message();
+
+  WeightsData nan(SmallDims(), 1, 3);
+  nan.alloc_params[4] = std::nanf("");
+  EXPECT_EQ(CheckPolicyWeights(nan.sample, SmallDims()).cause(), RejectCause::kNonFinite);
+}
+
+TEST(ValidateTest, RunInfoChecks) {
+  uavmec_RunInfo info{};
+  info.protocol_version = uavmec_kProtocolVersion;
+  info.num_uavs = 4;
+  info.obs_dim = 82;
+  info.flight_dim = 2;
+  info.alloc_dim = 5;
+  info.slots = 30;
+  info.replicas = 16;
+  EXPECT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
+
+  uavmec_RunInfo old = info;
+  old.protocol_version = uavmec_kProtocolVersion + 1;
+  EXPECT_TRUE(Mentions(CheckRunInfo(old), "protocol_version"));
+
+  uavmec_RunInfo big = info;
+  big.slots = 64;
+  big.replicas = 64;  // 4096: at the bound
+  EXPECT_TRUE(CheckRunInfo(big).ok());
+  big.obs_dim = uavmec_kMaxObsDim + 1;
+  EXPECT_EQ(CheckRunInfo(big).cause(), RejectCause::kDims);
+}
+
+TEST(ValidateTest, UavStateChecks) {
+  std::vector<float> positions = {1, 2, 3, 4, 5, 6};
+  uavmec_UavState s{};
+  s.uav = 1;
+  s.replicas = 3;
+  s.slot = 4;  // == slots: the final positions
+  BindSequence(&s.positions, positions, uavmec_kMaxPositionFloats, "positions");
+  EXPECT_TRUE(CheckUavState(s, SmallDims()).ok()) << CheckUavState(s, SmallDims()).message();
+  s.slot = 5;
+  EXPECT_EQ(CheckUavState(s, SmallDims()).cause(), RejectCause::kRange);
+  s.slot = 0;
+  positions[3] = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(CheckUavState(s, SmallDims()).cause(), RejectCause::kNonFinite);
+}
+
+TEST(ValidateTest, ExpertSamplesChecks) {
+  const RunDims dims = SmallDims();
+  std::vector<float> obs(2 * dims.obs_dim, 0.5f), a1(2 * dims.flight_dim), a2(2 * dims.alloc_dim);
+  uavmec_ExpertSamples e{};
+  e.count = 2;
+  e.obs_dim = dims.obs_dim;
+  e.flight_dim = dims.flight_dim;
+  e.alloc_dim = dims.alloc_dim;
+  BindSequence(&e.obs, obs, uavmec_kMaxObsFloats, "obs");
+  BindSequence(&e.a1, a1, uavmec_kMaxFlightFloats, "a1");
+  BindSequence(&e.a2, a2, uavmec_kMaxAllocFloats, "a2");
+  EXPECT_TRUE(CheckExpertSamples(e, dims).ok()) << CheckExpertSamples(e, dims).message();
+  e.count = 3;
+  EXPECT_TRUE(Mentions(CheckExpertSamples(e, dims), "obs: length 10, expected 15"));
+  e.count = 0;
+  EXPECT_TRUE(Mentions(CheckExpertSamples(e, dims), "count"));
+}
+
+}  // namespace
+}  // namespace uavmec::transport
