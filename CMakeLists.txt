@@ -18,6 +18,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra)
 if(UAVMEC_NATIVE)
   add_compile_options(-march=native)
+  # GCC 12.1-12.2's avx512fintrin.h trips -Wuninitialized / -Wmaybe-uninitialized on its own
+  # _mm512_undefined_* placeholders wherever Eigen's AVX-512 kernels are inlined: compiler false
+  # positives (fixed in GCC 12.3), reported at the inlining site so no pragma reaches them.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 12.3)
+    add_compile_options(-Wno-uninitialized -Wno-maybe-uninitialized)
+  endif()
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")

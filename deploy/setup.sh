@@ -12,7 +12,7 @@ jobs=${UAVMEC_JOBS:-2}
 packages=(cmake ninja-build g++ pkg-config
   libeigen3-dev cyclonedds-dev cyclonedds-tools libprotobuf-dev protobuf-compiler
   libspdlog-dev libcli11-dev libboost-math-dev libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev clang-format procps)
+  nlohmann-json3-dev zlib1g-dev clang-format procps)
 
 install_packages() {
   local missing=()

@@ -1,2 +1,9 @@
 add_executable(uavmec_eval eval_main.cc)
-target_link_libraries(uavmec_eval PRIVATE uavmec_evaluation CLI11::CLI11)
+target_link_libraries(uavmec_eval PRIVATE uavmec_evaluation uavmec_rl CLI11::CLI11)
+
+add_library(uavmec_learner_lib STATIC inprocess.cc)
+target_include_directories(uavmec_learner_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(uavmec_learner_lib PUBLIC uavmec_rl)
+
+add_executable(uavmec_learner learner_main.cc)
+target_link_libraries(uavmec_learner PRIVATE uavmec_learner_lib CLI11::CLI11)

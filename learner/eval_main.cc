@@ -10,12 +10,15 @@
 #include "eval/plot.h"
 #include "eval/report.h"
 #include "eval/trace.h"
+#include "rl/checkpoint_io.h"
+#include "rl/learner_core.h"
+#include "rl/rollout.h"
 
 namespace {
 
 int Run(int argc, char** argv) {
   CLI::App app{"uavmec_eval: evaluate a policy on the UAV-assisted MEC scenario"};
-  std::string policy = "expert", config_path, out_path, trace_path, plot_path;
+  std::string policy = "expert", config_path, checkpoint_path, out_path, trace_path, plot_path;
   std::int64_t episodes = 20;
   std::uint64_t seed = 2026;
   int replicas = 16;
@@ -23,6 +26,9 @@ int Run(int argc, char** argv) {
   app.add_option("--policy", policy, "Policy to evaluate: random or expert")
       ->check(CLI::IsMember({"random", "expert"}))
       ->capture_default_str();
+  app.add_option("--checkpoint", checkpoint_path,
+                 "Evaluate the learned policy of this checkpoint (deterministic: Gaussian mean, "
+                 "Dirichlet mean); its config is used");
   app.add_option("--config", config_path,
                  "Run config (protobuf text format); defaults to MODEL.md's");
   app.add_option("--episodes", episodes, "Episodes to evaluate")
@@ -40,18 +46,41 @@ int Run(int argc, char** argv) {
   app.add_flag("--print-config", print_config, "Print the effective config and exit");
   try {
     app.parse(argc, argv);
+    if (!checkpoint_path.empty() && (app.count("--config") || app.count("--policy"))) {
+      throw CLI::ExcludesError("--checkpoint", "--config/--policy");
+    }
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
 
-  const uavmec::config::RunConfig config = config_path.empty()
-                                               ? uavmec::config::DefaultConfig()
-                                               : uavmec::config::LoadConfigFile(config_path);
+  uavmec::config::RunConfig config;
+  uavmec::eval::PolicyFactory make_policy;
+  if (!checkpoint_path.empty()) {
+    // Every UAV's actor comes out of one restored learner core, which checks the shapes.
+    const auto ckpt = uavmec::rl::ReadCheckpointFile(checkpoint_path);
+    config = ckpt.config();
+    auto core =
+        std::make_shared<uavmec::rl::LearnerCore>(config, uavmec::rl::ParseAlgo(ckpt.algo()), 1);
+    core->Restore(ckpt);
+    policy = std::string(ckpt.algo()) + " v" + std::to_string(ckpt.version());
+    make_policy =
+        [core,
+         config](const uavmec::sim::SubAreaBatch& sub) -> std::unique_ptr<uavmec::sim::Policy> {
+      auto actor = std::make_unique<uavmec::rl::Actor>(
+          core->obs_dim(), core->alloc_dim(), config.network().hidden(), config.network().layers());
+      actor->ImportWeights(core->Weights(sub.uav()));
+      return std::make_unique<uavmec::rl::LearnedPolicy>(std::move(actor));
+    };
+  } else {
+    config = config_path.empty() ? uavmec::config::DefaultConfig()
+                                 : uavmec::config::LoadConfigFile(config_path);
+  }
   if (print_config) {
     std::cout << uavmec::config::ConfigToText(config);
     return 0;
   }
   const uavmec::sim::SimParams params = uavmec::config::ToSimParams(config);
+  if (!make_policy) make_policy = uavmec::eval::HeuristicPolicyFactory(policy, params);
 
   uavmec::eval::EvalOptions options;
   options.seed = seed;
@@ -59,11 +88,11 @@ int Run(int argc, char** argv) {
   options.replicas = replicas;
   std::unique_ptr<uavmec::eval::TraceWriter> trace;
   if (!trace_path.empty()) trace = std::make_unique<uavmec::eval::TraceWriter>(trace_path);
-  const auto result = uavmec::eval::Evaluate(
-      config, uavmec::eval::HeuristicPolicyFactory(policy, params), options, trace.get());
+  const auto result = uavmec::eval::Evaluate(config, make_policy, options, trace.get());
 
   uavmec::eval::ReportMeta meta;
   meta.policy = policy;
+  meta.checkpoint = checkpoint_path;
   meta.seed = seed;
   meta.config_hash = uavmec::config::ConfigHash(config);
   std::cout << uavmec::eval::ReportTable(result, meta);

@@ -456,8 +456,8 @@ TEST(QosTest, ProfilesCarryTheDesignedPolicies) {
 
 constexpr char kChildEnv[] = "UAVMEC_TRANSPORT_CHILD";
 
-// The child half of CrossProcess below (kept out of ctest by its FILTER; it fails on its own): publishes weights for uav 3
-// and holds a Trajectory writer, then waits to be killed.
+// The child half of CrossProcess below (kept out of ctest by its FILTER; it fails on its own):
+// publishes weights for uav 3 and holds a Trajectory writer, then waits to be killed.
 TEST(CrossProcessChild, PublishWeightsAndWait) {
   const char* spec = std::getenv(kChildEnv);
   ASSERT_NE(spec, nullptr) << "only run as the child of CrossProcess tests";

@@ -1,0 +1,5 @@
+find_package(ZLIB REQUIRED)
+add_library(uavmec_rl STATIC trajectory.cc actor.cc agent.cc learner_core.cc checkpoint_io.cc rollout.cc
+                             metrics.cc)
+target_include_directories(uavmec_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(uavmec_rl PUBLIC uavmec_nn uavmec_config uavmec_sim ZLIB::ZLIB Threads::Threads)

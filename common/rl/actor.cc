@@ -1,0 +1,95 @@
+#include "rl/actor.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "nn/distributions.h"
+#include "nn/init.h"
+
+namespace uavmec::rl {
+
+std::vector<int> LayerSizes(int input, int hidden, int layers, int output) {
+  std::vector<int> sizes{input};
+  for (int l = 0; l < layers; ++l) sizes.push_back(hidden);
+  sizes.push_back(output);
+  return sizes;
+}
+
+Actor::Actor(int obs_dim, int alloc_dim, int hidden, int layers)
+    : flight_(LayerSizes(obs_dim, hidden, layers, kFlightDim)),
+      alloc_(LayerSizes(obs_dim, hidden, layers, alloc_dim)),
+      log_std_(Eigen::VectorXf::Zero(kFlightDim)),
+      obs_norm_(obs_dim) {}
+
+void Actor::Init(Rng& rng, double initial_log_std) {
+  flight_.InitOrthogonal(rng, nn::kPolicyHeadGain);
+  alloc_.InitOrthogonal(rng, nn::kPolicyHeadGain);
+  log_std_.setConstant(static_cast<float>(initial_log_std));
+}
+
+void Actor::Act(const float* obs, int batch, Rng* rng, float* a1, float* a2, float* logp_flight,
+                float* logp_alloc) {
+  const Eigen::Map<const Eigen::MatrixXf> raw(obs, obs_dim(), batch);
+  obs_norm_.Normalize(raw, &obs_n_);
+  Eigen::Map<Eigen::MatrixXf> out1(a1, kFlightDim, batch), out2(a2, alloc_dim(), batch);
+  const auto mean = flight_.Forward(obs_n_);
+  if (rng) {
+    nn::DiagGaussian<float>::Sample(mean, log_std_, *rng, &a1_);
+    out1 = a1_;
+    nn::DiagGaussian<float>::LogProb(mean, log_std_, a1_, &logp_);
+    if (logp_flight) Eigen::Map<Eigen::RowVectorXf>(logp_flight, batch) = logp_;
+  } else {
+    out1 = mean;
+  }
+  const auto z = alloc_.Forward(obs_n_);
+  if (rng) {
+    nn::Dirichlet<float>::Sample(z, *rng, &a2_);
+    out2 = a2_;
+    nn::Dirichlet<float>::LogProb(z, a2_, &logp_);
+    if (logp_alloc) Eigen::Map<Eigen::RowVectorXf>(logp_alloc, batch) = logp_;
+  } else {
+    nn::Dirichlet<float>::Mean(z, &a2_);
+    out2 = a2_;
+  }
+}
+
+ActorWeights Actor::ExportWeights(int uav, std::int64_t version) const {
+  ActorWeights w;
+  w.uav = uav;
+  w.version = version;
+  w.flight_sizes = flight_.sizes();
+  w.alloc_sizes = alloc_.sizes();
+  const auto fp = flight_.params();
+  w.flight.assign(fp.begin(), fp.end());
+  w.flight.insert(w.flight.end(), log_std_.data(), log_std_.data() + log_std_.size());
+  const auto ap = alloc_.params();
+  w.alloc.assign(ap.begin(), ap.end());
+  w.obs_mean.resize(obs_dim());
+  w.obs_var.resize(obs_dim());
+  for (int d = 0; d < obs_dim(); ++d) {
+    w.obs_mean[d] = static_cast<float>(obs_norm_.mean()[d]);
+    w.obs_var[d] = static_cast<float>(obs_norm_.Variance(d));
+  }
+  return w;
+}
+
+void Actor::ImportWeights(const ActorWeights& w) {
+  if (w.flight_sizes != flight_.sizes() || w.alloc_sizes != alloc_.sizes()) {
+    throw std::invalid_argument("actor weights: layer sizes differ from this actor's");
+  }
+  if (w.flight.size() != flight_.num_params() + kFlightDim ||
+      w.alloc.size() != alloc_.num_params() ||
+      w.obs_mean.size() != static_cast<std::size_t>(obs_dim()) ||
+      w.obs_var.size() != static_cast<std::size_t>(obs_dim())) {
+    throw std::invalid_argument("actor weights: array lengths differ from the layer sizes");
+  }
+  std::copy(w.flight.begin(), w.flight.begin() + flight_.num_params(), flight_.params().begin());
+  std::copy(w.flight.begin() + flight_.num_params(), w.flight.end(), log_std_.data());
+  std::copy(w.alloc.begin(), w.alloc.end(), alloc_.params().begin());
+  // Mean and variance as a count-1 state: only the normalisation they give matters to an actor.
+  std::vector<double> mean(w.obs_mean.begin(), w.obs_mean.end()),
+      m2(w.obs_var.begin(), w.obs_var.end());
+  obs_norm_.SetState(1.0, {mean.data(), mean.size()}, {m2.data(), m2.size()});
+}
+
+}  // namespace uavmec::rl

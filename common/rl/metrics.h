@@ -1,0 +1,40 @@
+// Metrics of a learning run: one CSV row per update round (the in-process driver and the DDS
+// learner write the same columns), and a one-line progress summary for the terminal.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "rl/learner_core.h"
+
+namespace uavmec::rl {
+
+struct RoundMetrics {
+  std::int64_t update = 0, version = 0, episodes = 0, env_steps = 0;
+  double wall_s = 0, episodes_per_s = 0;
+  std::vector<double> episode_means;  // kNumEpisodeFields, per world episode
+  UpdateStats mean_stats;             // averaged over the agents updated this round
+  std::int64_t drops = 0;
+};
+
+// Averages the per-agent stats of one round.
+UpdateStats AverageStats(const std::vector<UpdateStats>& stats);
+
+class MetricsWriter {
+ public:
+  // Creates (or, with append, continues) path; throws std::runtime_error naming it on failure.
+  MetricsWriter(const std::string& path, bool append);
+  ~MetricsWriter();
+  MetricsWriter(const MetricsWriter&) = delete;
+  MetricsWriter& operator=(const MetricsWriter&) = delete;
+
+  void Write(const RoundMetrics& m);
+
+ private:
+  std::FILE* file_;
+};
+
+std::string ProgressLine(const RoundMetrics& m, std::int64_t total_episodes);
+
+}  // namespace uavmec::rl

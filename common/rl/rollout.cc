@@ -1,0 +1,95 @@
+#include "rl/rollout.h"
+
+#include <algorithm>
+
+#include "sim/heuristic_policies.h"
+
+namespace uavmec::rl {
+
+TrajectoryRecorder::TrajectoryRecorder(int uav, int replicas, int steps, int obs_dim,
+                                       int alloc_dim) {
+  t_.uav = uav;
+  t_.replicas = replicas;
+  t_.steps = steps;
+  t_.obs_dim = obs_dim;
+  t_.alloc_dim = alloc_dim;
+  t_.Resize();
+}
+
+void TrajectoryRecorder::Begin(int group, std::int64_t first_episode, std::int64_t policy_version,
+                               std::uint64_t fragment_seq) {
+  t_.group = group;
+  t_.first_episode = first_episode;
+  t_.policy_version = policy_version;
+  t_.fragment_seq = fragment_seq;
+  t_.Resize();  // a moved-from trajectory gets its storage back
+}
+
+void TrajectoryRecorder::RecordActions(int slot, const float* obs, const float* a1,
+                                       const float* a2) {
+  const std::size_t col = static_cast<std::size_t>(slot) * t_.replicas;
+  std::copy(obs, obs + t_.replicas * t_.obs_dim, &t_.obs[col * t_.obs_dim]);
+  std::copy(a1, a1 + t_.replicas * t_.flight_dim, &t_.a1[col * t_.flight_dim]);
+  std::copy(a2, a2 + t_.replicas * t_.alloc_dim, &t_.a2[col * t_.alloc_dim]);
+}
+
+void TrajectoryRecorder::RecordOutcome(int slot, const float* reward, const float* terms) {
+  const std::size_t col = static_cast<std::size_t>(slot) * t_.replicas;
+  std::copy(reward, reward + t_.replicas, &t_.reward[col]);
+  std::copy(terms, terms + t_.replicas * kNumRawRewardTerms, &t_.terms[col * kNumRawRewardTerms]);
+  std::fill(&t_.done[col], &t_.done[col] + t_.replicas, slot == t_.steps - 1 ? 1 : 0);
+}
+
+void CopyEpisodeStats(const sim::EpisodeStats& s, float* out) {
+  out[kOffloads] = static_cast<float>(s.offloads);
+  out[kViolations] = static_cast<float>(s.violations);
+  out[kFairnessTotal] = static_cast<float>(s.fairness_total);
+  out[kDelayTotal] = static_cast<float>(s.delay_total);
+  out[kEnergyMove] = static_cast<float>(s.e_move);
+  out[kEnergyComp] = static_cast<float>(s.e_comp);
+  out[kExtrinsicReturn] = static_cast<float>(s.extrinsic_return);
+}
+
+void TrajectoryRecorder::Finish(const sim::SubAreaBatch& sub) {
+  for (int r = 0; r < t_.replicas; ++r)
+    CopyEpisodeStats(sub.stats(r), &t_.episode[r * kNumEpisodeFields]);
+}
+
+void LearnedPolicy::Act(sim::SubAreaBatch& sub, const float* obs, float* a1, float* a2) {
+  actor_->Act(obs, sub.replicas(), nullptr, a1, a2, nullptr, nullptr);
+}
+
+std::vector<ExpertSamples> CollectExpertSamples(const sim::SimParams& params,
+                                                const sim::Layout& layout, int replicas,
+                                                std::uint64_t seed, std::int64_t first_episode,
+                                                std::int64_t episodes) {
+  sim::World world(params, layout, replicas);
+  std::vector<sim::ExpertPolicy> experts;
+  for (int u = 0; u < params.num_uavs; ++u) experts.emplace_back(params, world.sub(u));
+  std::vector<ExpertSamples> out(params.num_uavs);
+  for (int u = 0; u < params.num_uavs; ++u) {
+    out[u].uav = u;
+    out[u].obs_dim = params.ObsDim();
+    out[u].alloc_dim = params.AllocDim();
+  }
+  for (std::int64_t first = first_episode; first < first_episode + episodes; first += replicas) {
+    const int live =
+        static_cast<int>(std::min<std::int64_t>(replicas, first_episode + episodes - first));
+    world.Reset(seed, first);
+    while (!world.Done()) {
+      world.Observe();
+      for (int u = 0; u < params.num_uavs; ++u) {
+        experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+        ExpertSamples& s = out[u];
+        s.obs.insert(s.obs.end(), world.obs(u), world.obs(u) + live * params.ObsDim());
+        s.a1.insert(s.a1.end(), world.a1(u), world.a1(u) + live * kFlightDim);
+        s.a2.insert(s.a2.end(), world.a2(u), world.a2(u) + live * params.AllocDim());
+        s.count += live;
+      }
+      world.Step();
+    }
+  }
+  return out;
+}
+
+}  // namespace uavmec::rl

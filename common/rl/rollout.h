@@ -1,0 +1,60 @@
+// Glue between the simulator and the learner data: recording a sub-area batch's episode into a
+// Trajectory as it is stepped, acting with an Actor as a sim::Policy, and collecting the Expert's
+// (o, a1, a2) pairs. Used by the in-process driver, the rollout worker and the expert generator.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "base/rng.h"
+#include "rl/actor.h"
+#include "rl/trajectory.h"
+#include "sim/policy.h"
+#include "sim/sub_area.h"
+#include "sim/world.h"
+
+namespace uavmec::rl {
+
+// Fills one Trajectory slot by slot. Record after the actor has acted (obs, actions, log-probs)
+// and again after the world has stepped (reward, terms).
+class TrajectoryRecorder {
+ public:
+  TrajectoryRecorder(int uav, int replicas, int steps, int obs_dim, int alloc_dim);
+
+  void Begin(int group, std::int64_t first_episode, std::int64_t policy_version,
+             std::uint64_t fragment_seq);
+  void RecordActions(int slot, const float* obs, const float* a1, const float* a2);
+  // Where the actor writes the behaviour log-probs of `slot` (replicas floats each).
+  float* logp_flight(int slot) { return &t_.logp_flight[slot * t_.replicas]; }
+  float* logp_alloc(int slot) { return &t_.logp_alloc[slot * t_.replicas]; }
+  void RecordOutcome(int slot, const float* reward, const float* terms);
+  // Copies each replica's episode figures; the trajectory is then complete.
+  void Finish(const sim::SubAreaBatch& sub);
+
+  Trajectory& trajectory() { return t_; }
+
+ private:
+  Trajectory t_;
+};
+
+void CopyEpisodeStats(const sim::EpisodeStats& s, float* out);  // kNumEpisodeFields values
+
+// An Actor acting for one UAV in evaluation: deterministic (Gaussian mean, Dirichlet mean).
+class LearnedPolicy : public sim::Policy {
+ public:
+  explicit LearnedPolicy(std::unique_ptr<Actor> actor) : actor_(std::move(actor)) {}
+  void Act(sim::SubAreaBatch& sub, const float* obs, float* a1, float* a2) override;
+
+ private:
+  std::unique_ptr<Actor> actor_;
+};
+
+// Runs the Expert on whole in-process worlds for `episodes` episodes (seeded by seed) and returns
+// its (o, a1, a2) pairs, one ExpertSamples per UAV.
+std::vector<ExpertSamples> CollectExpertSamples(const sim::SimParams& params,
+                                                const sim::Layout& layout, int replicas,
+                                                std::uint64_t seed, std::int64_t first_episode,
+                                                std::int64_t episodes);
+
+}  // namespace uavmec::rl

@@ -1,0 +1,83 @@
+// uavmec_learner: the learner. --inprocess runs worlds, the Expert and the learning core in one
+// process; the default mode is fed over DDS by rollout workers and the expert generator.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+
+#include "config/config.h"
+#include "learner/inprocess.h"
+#include "rl/checkpoint_io.h"
+
+namespace {
+
+int Run(int argc, char** argv) {
+  CLI::App app{"uavmec_learner: DPPOIL / PPO learner for UAV-assisted MEC"};
+  std::string algo = "dppoil", config_path, out_dir = "runs/latest", resume_dir;
+  std::int64_t episodes = 0;
+  std::uint64_t seed = 0;
+  int replicas = 0, threads = 2;
+  bool inprocess = false, print_config = false, quiet = false;
+  app.add_flag("--inprocess", inprocess, "Run worlds, Expert and learner in this process (no DDS)");
+  app.add_option("--algo", algo, "Algorithm: dppoil or ppo")
+      ->check(CLI::IsMember({"dppoil", "ppo"}))
+      ->capture_default_str();
+  app.add_option("--config", config_path,
+                 "Run config (protobuf text format); defaults to MODEL.md's");
+  app.add_option("--episodes", episodes, "Training episodes (overrides run.episodes)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "Run seed (overrides run.seed)");
+  app.add_option("--replicas", replicas, "Episodes per batch E (overrides run.replicas)")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--out", out_dir, "Run folder: metrics.csv, latest.ckpt")->capture_default_str();
+  app.add_option("--resume", resume_dir, "Continue from DIR/latest.ckpt (its config wins)");
+  app.add_option("--threads", threads, "Threads for the per-UAV updates")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_flag("--print-config", print_config, "Print the effective config and exit");
+  app.add_flag("--quiet", quiet, "No progress lines");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  uavmec::config::RunConfig config;
+  if (!resume_dir.empty()) {
+    config = uavmec::rl::ReadCheckpointFile(resume_dir + "/latest.ckpt").config();
+  } else if (!config_path.empty()) {
+    config = uavmec::config::LoadConfigFile(config_path);
+  } else {
+    config = uavmec::config::DefaultConfig();
+  }
+  if (episodes > 0) config.mutable_run()->set_episodes(episodes);
+  if (app.count("--seed")) config.mutable_run()->set_seed(seed);
+  if (replicas > 0) config.mutable_run()->set_replicas(replicas);
+  uavmec::config::ValidateConfig(config);
+  if (print_config) {
+    std::cout << uavmec::config::ConfigToText(config);
+    return 0;
+  }
+  if (!inprocess) {
+    std::fprintf(stderr, "uavmec_learner: the DDS mode is not built yet; use --inprocess\n");
+    return 2;
+  }
+  uavmec::learner::InProcessOptions o;
+  o.config = config;
+  o.algo = uavmec::rl::ParseAlgo(algo);
+  o.out_dir = out_dir;
+  o.resume_dir = resume_dir;
+  o.quiet = quiet;
+  o.threads = threads;
+  return uavmec::learner::RunInProcess(o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "uavmec_learner: error: %s\n", e.what());
+    return 2;
+  }
+}

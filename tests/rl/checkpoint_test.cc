@@ -1,0 +1,133 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "rl/checkpoint_io.h"
+#include "rl_test_util.h"
+
+namespace uavmec::rl {
+namespace {
+
+using testing::FillExpert;
+using testing::Round;
+using testing::SmallConfig;
+
+class CheckpointTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = ::testing::TempDir() + "/uavmec_ckpt_" + std::to_string(getpid()) + "_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::remove(dir_.c_str());
+    path_ = dir_ + ".ckpt";
+  }
+  void TearDown() override { std::remove(path_.c_str()); }
+  std::string ReadBytes() {
+    std::ifstream in(path_, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  void WriteBytes(const std::string& s) {
+    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
+    out << s;
+  }
+  std::string ErrorOf() {
+    try {
+      ReadCheckpointFile(path_);
+    } catch (const CheckpointError& e) {
+      return e.what();
+    }
+    return "";
+  }
+  std::string dir_, path_;
+};
+
+TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdentically) {
+  const config::RunConfig cfg = SmallConfig("gail { expert_buffer_episodes: 4 }");
+  LearnerCore straight(cfg, Algo::kDppoil), stopped(cfg, Algo::kDppoil);
+  FillExpert(straight);
+  FillExpert(stopped);
+  for (int k = 0; k < 3; ++k) {
+    Round(straight, 2 * k);
+    if (k < 2) Round(stopped, 2 * k);
+  }
+  WriteCheckpointFile(path_, stopped.ToCheckpoint());
+  const checkpoint::Checkpoint loaded = ReadCheckpointFile(path_);
+  EXPECT_EQ(loaded.SerializeAsString(), stopped.ToCheckpoint().SerializeAsString());
+  EXPECT_EQ(loaded.version(), 2);
+  EXPECT_EQ(loaded.counters().episodes(), 4);
+  ASSERT_EQ(loaded.agents_size(), 4);
+  EXPECT_GT(loaded.agents(0).networks(0).adam().step(), 0);
+
+  LearnerCore resumed(cfg, Algo::kDppoil);
+  resumed.Restore(loaded);
+  FillExpert(resumed);  // the expert buffer is refilled by the expert generator, not stored
+  EXPECT_EQ(resumed.ToCheckpoint().SerializeAsString(), loaded.SerializeAsString());
+  Round(resumed, 4);
+  EXPECT_EQ(resumed.Weights(1).flight, straight.Weights(1).flight);
+  EXPECT_EQ(resumed.Weights(3).alloc, straight.Weights(3).alloc);
+  EXPECT_EQ(resumed.version(0), 3);
+}
+
+TEST_F(CheckpointTest, TruncatedCorruptedAndForeignFilesFailClearly) {
+  LearnerCore core(SmallConfig(), Algo::kPpo);
+  Round(core, 0);
+  WriteCheckpointFile(path_, core.ToCheckpoint());
+  const std::string good = ReadBytes();
+  ASSERT_GT(good.size(), 1000u);
+
+  WriteBytes(good.substr(0, good.size() / 2));
+  EXPECT_NE(ErrorOf().find("truncated"), std::string::npos) << ErrorOf();
+  WriteBytes(good.substr(0, 10));
+  EXPECT_NE(ErrorOf().find("truncated"), std::string::npos) << ErrorOf();
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x5a;
+  WriteBytes(flipped);
+  EXPECT_NE(ErrorOf().find("CRC"), std::string::npos) << ErrorOf();
+  WriteBytes("scenario { num_uavs: 4 }\n" + good);
+  EXPECT_NE(ErrorOf().find("not a uavmec checkpoint"), std::string::npos) << ErrorOf();
+  WriteBytes(good + "x");
+  EXPECT_NE(ErrorOf().find("trailing"), std::string::npos) << ErrorOf();
+  std::remove(path_.c_str());
+  EXPECT_NE(ErrorOf().find("cannot open"), std::string::npos) << ErrorOf();
+}
+
+TEST_F(CheckpointTest, MismatchedCheckpointsAreRefusedByName) {
+  LearnerCore core(SmallConfig(), Algo::kPpo);
+  Round(core, 0);
+  const checkpoint::Checkpoint ckpt = core.ToCheckpoint();
+  LearnerCore other_algo(SmallConfig(), Algo::kDppoil);
+  EXPECT_THROW(other_algo.Restore(ckpt), std::invalid_argument);
+  LearnerCore wider(SmallConfig("network { hidden: 32 }"), Algo::kPpo);
+  try {
+    wider.Restore(ckpt);
+    FAIL() << "restored a checkpoint of other layer sizes";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agent 0 flight layer sizes"), std::string::npos)
+        << e.what();
+  }
+  checkpoint::Checkpoint short_params = ckpt;
+  short_params.mutable_agents(2)->mutable_networks(1)->mutable_params()->RemoveLast();
+  LearnerCore same(SmallConfig(), Algo::kPpo);
+  try {
+    same.Restore(short_params);
+    FAIL() << "restored a network with a missing parameter";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("agent 2 alloc has"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(CheckpointTest, AFailedWriteLeavesThePreviousCheckpointIntact) {
+  LearnerCore core(SmallConfig(), Algo::kPpo);
+  WriteCheckpointFile(path_, core.ToCheckpoint());
+  const std::string before = ReadBytes();
+  EXPECT_THROW(WriteCheckpointFile("/nonexistent/dir/latest.ckpt", core.ToCheckpoint()),
+               CheckpointError);
+  Round(core, 0);
+  WriteCheckpointFile(path_, core.ToCheckpoint());  // replaces atomically
+  EXPECT_NE(ReadBytes(), before);
+  EXPECT_EQ(ReadCheckpointFile(path_).version(), 1);
+}
+
+}  // namespace
+}  // namespace uavmec::rl

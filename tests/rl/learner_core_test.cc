@@ -1,0 +1,138 @@
+#include "rl/learner_core.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rl_test_util.h"
+
+namespace uavmec::rl {
+namespace {
+
+using testing::FillExpert;
+using testing::Rollout;
+using testing::Round;
+using testing::SmallConfig;
+
+TEST(LearnerCore, UpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
+  LearnerCore core(SmallConfig(), Algo::kPpo);
+  const ActorWeights before = core.Weights(2);
+  auto batch = Rollout(core, 0);
+  for (int u = 0; u < 3; ++u) EXPECT_EQ(core.AddTrajectory(std::move(batch[u])), "");
+  // UAV 3's batch is missing: only agents 0..2 update.
+  const auto stats = core.UpdateReady();
+  EXPECT_EQ(stats.size(), 3u);
+  EXPECT_EQ(core.version(0), 1);
+  EXPECT_EQ(core.version(3), 0);
+  EXPECT_NE(core.Weights(2).flight, before.flight);
+  EXPECT_NE(core.Weights(2).alloc, before.alloc);
+  EXPECT_EQ(core.AddTrajectory(std::move(batch[3])), "");
+  EXPECT_EQ(core.UpdateReady().size(), 1u);
+  EXPECT_EQ(core.version(3), 1);
+  for (const auto& s : stats) {
+    EXPECT_TRUE(std::isfinite(s.value_loss));
+    EXPECT_GE(s.approx_kl_flight, 0.0);
+    EXPECT_GE(s.clip_fraction_alloc, 0.0);
+    EXPECT_LE(s.clip_fraction_alloc, 1.0);
+    EXPECT_EQ(s.samples, 2 * 6);
+    EXPECT_EQ(s.intrinsic_reward, 0.0);  // PPO: no discriminator
+  }
+}
+
+TEST(LearnerCore, DropsBadTrajectoriesByCause) {
+  LearnerCore core(SmallConfig("ppo { max_policy_lag: 1 }"), Algo::kPpo);
+  auto batch = Rollout(core, 0);
+  Trajectory bad_uav = batch[0];
+  bad_uav.uav = 7;
+  EXPECT_EQ(core.AddTrajectory(bad_uav), "uav");
+  Trajectory bad_dims = batch[0];
+  bad_dims.obs.pop_back();
+  EXPECT_EQ(core.AddTrajectory(bad_dims), "dims");
+  Trajectory bad_replicas = batch[0];
+  bad_replicas.replicas = 3;
+  EXPECT_EQ(core.AddTrajectory(bad_replicas), "dims");
+  Trajectory future = batch[0];
+  future.policy_version = 5;
+  EXPECT_EQ(core.AddTrajectory(future), "future");
+  // Two updates later, version-0 data is 2 > max_policy_lag versions old.
+  Round(core, 10);
+  Round(core, 20);
+  Trajectory stale = batch[0];
+  EXPECT_EQ(core.AddTrajectory(stale), "stale");
+  EXPECT_EQ(core.drops().at("uav"), 1);
+  EXPECT_EQ(core.drops().at("dims"), 2);
+  EXPECT_EQ(core.drops().at("future"), 1);
+  EXPECT_EQ(core.drops().at("stale"), 1);
+  EXPECT_TRUE(core.UpdateReady().empty());  // nothing bad entered a batch
+}
+
+TEST(LearnerCore, DppoilTrainsTheDiscriminatorAndMixesTheIntrinsicReward) {
+  LearnerCore core(SmallConfig("gail { expert_buffer_episodes: 4 }"), Algo::kDppoil);
+  EXPECT_FALSE(core.ExpertBufferFull());
+  FillExpert(core);
+  EXPECT_TRUE(core.ExpertBufferFull());
+  EXPECT_DOUBLE_EQ(core.CurrentAlpha(), 10.0);
+  const auto stats = Round(core, 0);
+  ASSERT_EQ(stats.size(), 4u);
+  for (const auto& s : stats) {
+    EXPECT_GT(s.disc_loss, 0.0);
+    EXPECT_LT(s.intrinsic_reward, 0.0);    // log D <= 0
+    EXPECT_GE(s.intrinsic_reward, -10.0);  // clipped at -10
+    EXPECT_DOUBLE_EQ(s.alpha, 10.0);
+  }
+  // Linear decay to 0 over the first half of run.episodes (40): 2 episodes consumed so far.
+  EXPECT_NEAR(core.CurrentAlpha(), 10.0 * (1.0 - 2.0 / 20.0), 1e-12);
+}
+
+TEST(LearnerCore, TheDiscriminatorLearnsToTellTheExpertFromTheAgent) {
+  // alpha 0: the agent does not chase the expert, so the classes stay apart.
+  LearnerCore core(SmallConfig("gail { expert_buffer_episodes: 8 gradient_penalty: 0 alpha: 0 } "
+                               "run { episodes: 400 }"),
+                   Algo::kDppoil);
+  FillExpert(core);
+  double first = 0, last = 0;
+  for (int k = 0; k < 40; ++k) {
+    const auto stats = Round(core, 2 * k);
+    if (k == 0) first = stats[0].disc_accuracy;
+    last = stats[0].disc_accuracy;
+  }
+  EXPECT_GT(last, first);
+  EXPECT_GT(last, 0.8);
+}
+
+TEST(LearnerCore, ParameterSharingKeepsOneAgentForAllUavs) {
+  LearnerCore core(SmallConfig("network { share_parameters: true }"), Algo::kPpo);
+  auto batch = Rollout(core, 0);
+  for (int u = 0; u < 3; ++u) core.AddTrajectory(std::move(batch[u]));
+  EXPECT_TRUE(core.UpdateReady().empty());  // the shared agent waits for every UAV
+  core.AddTrajectory(std::move(batch[3]));
+  const auto stats = core.UpdateReady();
+  ASSERT_EQ(stats.size(), 1u);
+  EXPECT_EQ(stats[0].samples, 4 * 2 * 6);
+  EXPECT_EQ(core.Weights(0).flight, core.Weights(3).flight);
+  EXPECT_EQ(core.Weights(3).uav, 3);
+  EXPECT_EQ(core.version(2), 1);
+}
+
+TEST(LearnerCore, ActorWeightsRoundTripAndRefuseOtherShapes) {
+  LearnerCore core(SmallConfig(), Algo::kPpo);
+  Round(core, 0);
+  const ActorWeights w = core.Weights(1);
+  Actor actor(core.obs_dim(), core.alloc_dim(), 64, 2);
+  actor.ImportWeights(w);
+  const ActorWeights back = actor.ExportWeights(1, w.version);
+  EXPECT_EQ(back.flight, w.flight);
+  EXPECT_EQ(back.alloc, w.alloc);
+  for (std::size_t d = 0; d < w.obs_mean.size(); ++d) {
+    EXPECT_FLOAT_EQ(back.obs_mean[d], w.obs_mean[d]);
+    EXPECT_FLOAT_EQ(back.obs_var[d], w.obs_var[d]);
+  }
+  Actor other(core.obs_dim(), core.alloc_dim(), 32, 2);
+  EXPECT_THROW(other.ImportWeights(w), std::invalid_argument);
+  ActorWeights short_w = w;
+  short_w.alloc.pop_back();
+  EXPECT_THROW(actor.ImportWeights(short_w), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace uavmec::rl

@@ -1,0 +1,167 @@
+// Gradient checks (double, central differences, relative error < 1e-4) of the PPO surrogate, the
+// value loss and the discriminator loss, each also chained through a network, and GAE against a
+// hand computation.
+#include "rl/losses.h"
+
+#include <gtest/gtest.h>
+
+#include "../nn/gradient_check.h"
+#include "base/rng.h"
+#include "nn/distributions.h"
+#include "nn/mlp.h"
+
+namespace uavmec::rl {
+namespace {
+
+using nn::testing::kMaxRelativeError;
+using nn::testing::MaxRelativeError;
+using nn::testing::NumericGradient;
+using RowD = Row<double>;
+
+RowD RandomRow(Rng& rng, int n, double lo, double hi) {
+  RowD r(n);
+  for (int i = 0; i < n; ++i) r[i] = rng.Uniform(lo, hi);
+  return r;
+}
+
+TEST(Gae, MatchesHandComputation) {
+  // Two steps then done: A_1 = r_1 - V_1, A_0 = r_0 + g V_1 - V_0 + g l A_1.
+  const double r[] = {1.0, 2.0, 5.0}, v[] = {0.5, 1.5, 0.0};
+  const unsigned char done[] = {0, 1, 1};
+  double a[3];
+  GaeAdvantages<double>(r, v, done, 3, 0.9, 0.8, a);
+  EXPECT_DOUBLE_EQ(a[1], 2.0 - 1.5);
+  EXPECT_DOUBLE_EQ(a[0], 1.0 + 0.9 * 1.5 - 0.5 + 0.9 * 0.8 * a[1]);
+  EXPECT_DOUBLE_EQ(a[2], 5.0);  // a new episode: nothing flows across the done
+}
+
+TEST(ClippedSurrogate, GradientMatchesFiniteDifferences) {
+  Rng rng(3);
+  const int n = 40;
+  // Ratios spread over both sides of the clip range; keep them off the kinks at 1 +- eps.
+  RowD logp_old = RandomRow(rng, n, -3, 0), adv = RandomRow(rng, n, -2, 2), logp = logp_old;
+  for (int i = 0; i < n; ++i) {
+    double log_ratio;
+    do log_ratio = rng.Uniform(-0.5, 0.5);
+    while (std::abs(std::exp(log_ratio) - 0.8) < 0.01 ||
+           std::abs(std::exp(log_ratio) - 1.2) < 0.01);
+    logp[i] += log_ratio;
+  }
+  RowD grad, scratch;
+  const SurrogateStats st = ClippedSurrogate<double>(logp, logp_old, adv, 0.2, &grad);
+  EXPECT_GT(st.clip_fraction, 0.2);
+  EXPECT_LT(st.clip_fraction, 0.9);
+  const auto numeric = NumericGradient(logp.data(), n, [&] {
+    return ClippedSurrogate<double>(logp, logp_old, adv, 0.2, &scratch).loss;
+  });
+  EXPECT_LT(MaxRelativeError(grad, numeric), kMaxRelativeError);
+}
+
+TEST(ClippedSurrogate, ThroughTheGaussianPolicyNetwork) {
+  Rng rng(5);
+  const int n = 16, obs = 6;
+  nn::Mlp<double> net({obs, 8, 8, 2});
+  net.InitOrthogonal(rng, 0.5);
+  Eigen::MatrixXd x = Eigen::MatrixXd::Random(obs, n), a = Eigen::MatrixXd::Random(2, n);
+  Eigen::VectorXd log_std = Eigen::VectorXd::Constant(2, -0.3);
+  RowD logp_old(n), adv = RandomRow(rng, n, -1, 1), logp, w, scratch;
+  {
+    const auto mean = net.Forward(x);
+    nn::DiagGaussian<double>::LogProb(mean, log_std, a, &logp_old);
+  }
+  for (int i = 0; i < n; ++i) logp_old[i] += rng.Uniform(-0.1, 0.1);  // an older policy
+  auto loss = [&] {
+    const auto mean = net.Forward(x);
+    nn::DiagGaussian<double>::LogProb(mean, log_std, a, &logp);
+    return ClippedSurrogate<double>(logp, logp_old, adv, 0.2, &scratch).loss;
+  };
+  const auto mean = net.Forward(x);
+  nn::DiagGaussian<double>::LogProb(mean, log_std, a, &logp);
+  ClippedSurrogate<double>(logp, logp_old, adv, 0.2, &w);
+  Eigen::MatrixXd dmean;
+  Eigen::VectorXd dlog_std;
+  nn::DiagGaussian<double>::LogProbGrad(mean, log_std, a, w, &dmean, &dlog_std);
+  net.ZeroGrad();
+  net.Backward(x, dmean);
+  const auto params = net.params();
+  const std::vector<double> analytic(net.grads().begin(), net.grads().end());
+  EXPECT_LT(MaxRelativeError(analytic, NumericGradient(params.data(), params.size(), loss)),
+            kMaxRelativeError);
+  EXPECT_LT(MaxRelativeError(dlog_std, NumericGradient(log_std.data(), 2, loss)),
+            kMaxRelativeError);
+}
+
+TEST(ValueLoss, GradientMatchesFiniteDifferencesThroughTheCritic) {
+  Rng rng(7);
+  const int n = 12, obs = 5;
+  nn::Mlp<double> critic({obs, 8, 8, 1});
+  critic.InitOrthogonal(rng, 1.0);
+  Eigen::MatrixXd x = Eigen::MatrixXd::Random(obs, n);
+  RowD target = RandomRow(rng, n, -2, 2), v, dv, scratch;
+  auto loss = [&] {
+    v = critic.Forward(x).row(0);
+    return ValueLoss<double>(v, target, 0.5, &scratch);
+  };
+  v = critic.Forward(x).row(0);
+  ValueLoss<double>(v, target, 0.5, &dv);
+  EXPECT_LT(MaxRelativeError(
+                dv, NumericGradient(v.data(), n,
+                                    [&] { return ValueLoss<double>(v, target, 0.5, &scratch); })),
+            kMaxRelativeError);
+  critic.ZeroGrad();
+  critic.Backward(x, dv);
+  const std::vector<double> analytic(critic.grads().begin(), critic.grads().end());
+  const auto p = critic.params();
+  EXPECT_LT(MaxRelativeError(analytic, NumericGradient(p.data(), p.size(), loss)),
+            kMaxRelativeError);
+}
+
+TEST(DiscriminatorLoss, GradientMatchesFiniteDifferencesAndLabelsExpertAsOne) {
+  Rng rng(11);
+  RowD le = RandomRow(rng, 10, -3, 3), la = RandomRow(rng, 10, -3, 3), de, da, s1, s2;
+  const DiscriminatorStats st = DiscriminatorLoss<double>(le, la, &de, &da);
+  auto loss = [&] { return DiscriminatorLoss<double>(le, la, &s1, &s2).loss; };
+  EXPECT_LT(MaxRelativeError(de, NumericGradient(le.data(), 10, loss)), kMaxRelativeError);
+  EXPECT_LT(MaxRelativeError(da, NumericGradient(la.data(), 10, loss)), kMaxRelativeError);
+  // Expert = 1: raising an expert logit lowers the loss, raising an agent logit raises it.
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_LT(de[i], 0.0);
+    EXPECT_GT(da[i], 0.0);
+  }
+  // A perfect discriminator has accuracy 1 and a loss near 0.
+  RowD good_e = RowD::Constant(4, 20.0), good_a = RowD::Constant(4, -20.0);
+  const DiscriminatorStats perfect = DiscriminatorLoss<double>(good_e, good_a, &de, &da);
+  EXPECT_DOUBLE_EQ(perfect.accuracy, 1.0);
+  EXPECT_LT(perfect.loss, 1e-8);
+  EXPECT_GT(st.loss, perfect.loss);
+}
+
+TEST(DiscriminatorLoss, ThroughTheDiscriminatorNetworkWithGradientPenalty) {
+  Rng rng(13);
+  const int n = 8, in = 7;
+  nn::Mlp<double> disc({in, 8, 8, 1});
+  disc.InitOrthogonal(rng, 1.0);
+  Eigen::MatrixXd mix = Eigen::MatrixXd::Random(in, 2 * n), interp = Eigen::MatrixXd::Random(in, n);
+  RowD logits, de, da, w(2 * n);
+  auto loss = [&] {
+    logits = disc.Forward(mix).row(0);
+    RowD a, b;
+    double l = DiscriminatorLoss<double>(logits.head(n), logits.tail(n), &a, &b).loss;
+    // The penalty's value alone, from a throwaway copy of the network.
+    nn::Mlp<double> copy = disc;
+    return l + copy.AccumulateGradientPenalty(interp, 10.0);
+  };
+  disc.ZeroGrad();
+  logits = disc.Forward(mix).row(0);
+  DiscriminatorLoss<double>(logits.head(n), logits.tail(n), &de, &da);
+  w << de, da;
+  disc.Backward(mix, w);
+  disc.AccumulateGradientPenalty(interp, 10.0);
+  const std::vector<double> analytic(disc.grads().begin(), disc.grads().end());
+  const auto p = disc.params();
+  EXPECT_LT(MaxRelativeError(analytic, NumericGradient(p.data(), p.size(), loss)),
+            kMaxRelativeError);
+}
+
+}  // namespace
+}  // namespace uavmec::rl

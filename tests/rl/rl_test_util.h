@@ -1,0 +1,81 @@
+// Small configs and deterministic rollouts for the learner-core tests.
+#pragma once
+
+#include <google/protobuf/text_format.h>
+
+#include <stdexcept>
+#include <vector>
+
+#include "config/config.h"
+#include "rl/learner_core.h"
+#include "rl/rollout.h"
+#include "sim/world.h"
+
+namespace uavmec::rl::testing {
+
+// The paper scenario with few replicas and slots, so an update takes milliseconds; `extra`
+// (text format) is merged over it.
+inline config::RunConfig SmallConfig(const std::string& extra = "") {
+  config::RunConfig c =
+      config::ParseConfig("scenario { slots: 6 } run { replicas: 2 episodes: 40 }");
+  if (!google::protobuf::TextFormat::MergeFromString(extra, &c)) {
+    throw std::invalid_argument("bad test config: " + extra);
+  }
+  config::ValidateConfig(c);
+  return c;
+}
+
+// One episode batch of every UAV, acted by the core's current weights with sampling seeded by
+// `first_episode`, so the same call gives the same trajectories.
+inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t first_episode) {
+  const config::RunConfig& cfg = core.config();
+  const sim::SimParams p = config::ToSimParams(cfg);
+  const sim::Layout layout = sim::Layout::Generate(p);
+  const int reps = cfg.run().replicas();
+  sim::World world(p, layout, reps);
+  world.Reset(cfg.run().seed(), first_episode);
+  std::vector<Actor> actors;
+  std::vector<TrajectoryRecorder> rec;
+  std::vector<Rng> rng;
+  for (int u = 0; u < p.num_uavs; ++u) {
+    actors.emplace_back(p.ObsDim(), p.AllocDim(), cfg.network().hidden(), cfg.network().layers());
+    actors.back().ImportWeights(core.Weights(u));
+    rec.emplace_back(u, reps, p.slots, p.ObsDim(), p.AllocDim());
+    rec.back().Begin(0, first_episode, core.version(u), static_cast<std::uint64_t>(first_episode));
+    rng.emplace_back(static_cast<std::uint64_t>(first_episode * 31 + u));
+  }
+  while (!world.Done()) {
+    const int slot = world.sub(0).slot();
+    world.Observe();
+    for (int u = 0; u < p.num_uavs; ++u) {
+      actors[u].Act(world.obs(u), reps, &rng[u], world.a1(u), world.a2(u), rec[u].logp_flight(slot),
+                    rec[u].logp_alloc(slot));
+      rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
+    }
+    world.Step();
+    for (int u = 0; u < p.num_uavs; ++u)
+      rec[u].RecordOutcome(slot, world.reward(u), world.terms(u));
+  }
+  std::vector<Trajectory> out;
+  for (int u = 0; u < p.num_uavs; ++u) {
+    rec[u].Finish(world.sub(u));
+    out.push_back(rec[u].trajectory());
+  }
+  return out;
+}
+
+inline void FillExpert(LearnerCore& core) {
+  const sim::SimParams p = config::ToSimParams(core.config());
+  for (const auto& s : CollectExpertSamples(p, sim::Layout::Generate(p), 4, 99, 0,
+                                            core.config().gail().expert_buffer_episodes())) {
+    core.AddExpertSamples(s);
+  }
+}
+
+// One full round: roll out, feed, update.
+inline std::vector<UpdateStats> Round(LearnerCore& core, std::int64_t first_episode) {
+  for (auto& t : Rollout(core, first_episode)) core.AddTrajectory(std::move(t));
+  return core.UpdateReady();
+}
+
+}  // namespace uavmec::rl::testing
