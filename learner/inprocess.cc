@@ -39,17 +39,17 @@ int RunInProcess(const InProcessOptions& o) {
     for (const auto& s : samples) core.AddExpertSamples(s);
   }
 
+  // One world stepped for each group in turn: the same work as G worker groups.
+  const int groups = cfg.run().groups();
   sim::World world(params, layout, replicas);
   std::vector<rl::Actor> actors;
   std::vector<rl::TrajectoryRecorder> recorders;
-  std::vector<Rng> sampling;
+  std::vector<Rng> sampling(params.num_uavs);
   for (int u = 0; u < params.num_uavs; ++u) {
     actors.emplace_back(params.ObsDim(), params.AllocDim(), cfg.network().hidden(),
                         cfg.network().layers());
     actors.back().ImportWeights(core.Weights(u));
     recorders.emplace_back(u, replicas, params.slots, params.ObsDim(), params.AllocDim());
-    sampling.emplace_back(HashSeed({seed, 0x5a3b1eu, static_cast<std::uint64_t>(u),
-                                    static_cast<std::uint64_t>(core.episodes())}));
   }
   rl::MetricsWriter metrics(o.out_dir + "/metrics.csv", !o.resume_dir.empty());
   const auto start = std::chrono::steady_clock::now();
@@ -57,28 +57,33 @@ int RunInProcess(const InProcessOptions& o) {
   const std::int64_t start_episodes = core.episodes();
   std::uint64_t fragment = 0;
   while (core.episodes() < total) {
-    const std::int64_t first = core.episodes();
-    world.Reset(seed, first);
-    for (int u = 0; u < params.num_uavs; ++u)
-      recorders[u].Begin(0, first, core.version(u), fragment);
+    const std::int64_t version = core.min_version();
+    for (int g = 0; g < groups; ++g) {
+      const std::int64_t first = rl::BatchFirstEpisode(version, groups, g, 0, replicas);
+      world.Reset(seed, first);
+      for (int u = 0; u < params.num_uavs; ++u) {
+        recorders[u].Begin(g, first, core.version(u), fragment);
+        sampling[u].Seed(rl::SamplingSeed(seed, first, u));
+      }
+      while (!world.Done()) {
+        const int slot = world.sub(0).slot();
+        world.Observe();
+        for (int u = 0; u < params.num_uavs; ++u) {
+          actors[u].Act(world.obs(u), replicas, &sampling[u], world.a1(u), world.a2(u),
+                        recorders[u].logp_flight(slot), recorders[u].logp_alloc(slot));
+          recorders[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
+        }
+        world.Step();
+        for (int u = 0; u < params.num_uavs; ++u) {
+          recorders[u].RecordOutcome(slot, world.reward(u), world.terms(u));
+        }
+      }
+      for (int u = 0; u < params.num_uavs; ++u) {
+        recorders[u].Finish(world.sub(u));
+        core.AddTrajectory(std::move(recorders[u].trajectory()));
+      }
+    }
     ++fragment;
-    while (!world.Done()) {
-      const int slot = world.sub(0).slot();
-      world.Observe();
-      for (int u = 0; u < params.num_uavs; ++u) {
-        actors[u].Act(world.obs(u), replicas, &sampling[u], world.a1(u), world.a2(u),
-                      recorders[u].logp_flight(slot), recorders[u].logp_alloc(slot));
-        recorders[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
-      }
-      world.Step();
-      for (int u = 0; u < params.num_uavs; ++u) {
-        recorders[u].RecordOutcome(slot, world.reward(u), world.terms(u));
-      }
-    }
-    for (int u = 0; u < params.num_uavs; ++u) {
-      recorders[u].Finish(world.sub(u));
-      core.AddTrajectory(std::move(recorders[u].trajectory()));
-    }
     const auto stats = core.UpdateReady();
     if (stats.empty()) continue;
     for (int u = 0; u < params.num_uavs; ++u) actors[u].ImportWeights(core.Weights(u));

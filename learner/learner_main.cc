@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "config/config.h"
+#include "learner/dds_learner.h"
 #include "learner/inprocess.h"
 #include "rl/checkpoint_io.h"
 
@@ -15,7 +16,9 @@ int Run(int argc, char** argv) {
   std::string algo = "dppoil", config_path, out_dir = "runs/latest", resume_dir;
   std::int64_t episodes = 0;
   std::uint64_t seed = 0;
-  int replicas = 0, threads = 2;
+  int replicas = 0, threads = 2, domain = 0, groups = 0;
+  std::string run_name;
+  bool async = false;
   bool inprocess = false, print_config = false, quiet = false;
   app.add_flag("--inprocess", inprocess, "Run worlds, Expert and learner in this process (no DDS)");
   app.add_option("--algo", algo, "Algorithm: dppoil or ppo")
@@ -28,6 +31,11 @@ int Run(int argc, char** argv) {
   app.add_option("--seed", seed, "Run seed (overrides run.seed)");
   app.add_option("--replicas", replicas, "Episodes per batch E (overrides run.replicas)")
       ->check(CLI::Range(1, 64));
+  app.add_option("--groups", groups, "Worker groups (worlds) per update (overrides run.groups)")
+      ->check(CLI::Range(1, 64));
+  app.add_flag("--async", async, "Async mode: workers never wait for new weights (run.sync false)");
+  app.add_option("--run", run_name, "Run name, the DDS partition (overrides run.name)");
+  app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--out", out_dir, "Run folder: metrics.csv, latest.ckpt")->capture_default_str();
   app.add_option("--resume", resume_dir, "Continue from DIR/latest.ckpt (its config wins)");
   app.add_option("--threads", threads, "Threads for the per-UAV updates")
@@ -52,14 +60,24 @@ int Run(int argc, char** argv) {
   if (episodes > 0) config.mutable_run()->set_episodes(episodes);
   if (app.count("--seed")) config.mutable_run()->set_seed(seed);
   if (replicas > 0) config.mutable_run()->set_replicas(replicas);
+  if (groups > 0) config.mutable_run()->set_groups(groups);
+  if (async) config.mutable_run()->set_sync(false);
+  if (!run_name.empty()) config.mutable_run()->set_name(run_name);
   uavmec::config::ValidateConfig(config);
   if (print_config) {
     std::cout << uavmec::config::ConfigToText(config);
     return 0;
   }
   if (!inprocess) {
-    std::fprintf(stderr, "uavmec_learner: the DDS mode is not built yet; use --inprocess\n");
-    return 2;
+    uavmec::learner::DdsOptions d;
+    d.config = config;
+    d.algo = uavmec::rl::ParseAlgo(algo);
+    d.out_dir = out_dir;
+    d.resume_dir = resume_dir;
+    d.domain = domain;
+    d.threads = threads;
+    d.quiet = quiet;
+    return uavmec::learner::RunDds(d);
   }
   uavmec::learner::InProcessOptions o;
   o.config = config;

@@ -1,17 +1,20 @@
 include(GoogleTest)
 
-# uavmec_add_test(NAME SOURCES a.cc b.cc LIBS x y [LABELS l] [FILTER gtest-filter]): one
-# GoogleTest binary in bin/, each TEST a ctest case (FILTER keeps helper entry points, such as the
-# child half of a cross-process test, out of ctest).
+# uavmec_add_test(NAME SOURCES a.cc b.cc LIBS x y [LABELS l] [FILTER gtest-filter] [TIMEOUT s]):
+# one GoogleTest binary in bin/, each TEST a ctest case (FILTER keeps helper entry points, such as
+# the child half of a cross-process test, out of ctest).
 function(uavmec_add_test name)
-  cmake_parse_arguments(T "" "FILTER" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "FILTER;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   if(NOT T_FILTER)
     set(T_FILTER "*")
   endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_FILTER}"
-                       PROPERTIES LABELS "${T_LABELS}")
+                       PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
 endfunction()
 
 uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/world_test.cc

@@ -231,6 +231,18 @@ std::uint64_t ConfigHash(const RunConfig& c) {
   return h;
 }
 
+RunConfig RolloutPart(const RunConfig& c) {
+  RunConfig r = c;
+  r.clear_ppo();
+  r.clear_gail();
+  r.mutable_run()->clear_episodes();
+  r.mutable_run()->clear_name();
+  r.mutable_run()->clear_checkpoint_every_updates();
+  return r;
+}
+
+std::uint64_t RolloutConfigHash(const RunConfig& c) { return ConfigHash(RolloutPart(c)); }
+
 sim::SimParams ToSimParams(const RunConfig& c) {
   const Scenario& s = c.scenario();
   const Physics& ph = c.physics();

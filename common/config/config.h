@@ -37,6 +37,12 @@ std::string ConfigToJson(const RunConfig& config);
 // Stable across processes and machines for the same effective config (FNV-1a of the text form).
 std::uint64_t ConfigHash(const RunConfig& config);
 
+// What a rollout worker must agree on with the learner: the config without the learner-only parts
+// (ppo, gail, run.episodes, run.name, run.checkpoint_every_updates), so a learner started with
+// --episodes N still matches workers started from the same config file.
+RunConfig RolloutPart(const RunConfig& config);
+std::uint64_t RolloutConfigHash(const RunConfig& config);
+
 // q = -1 resolves to min(3, N - 1) here.
 sim::SimParams ToSimParams(const RunConfig& config);
 

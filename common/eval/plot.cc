@@ -17,7 +17,7 @@ const char* const kHeat[] = {"#ffffff", "#c6dbef", "#6baed6", "#2171b5", "#08306
 
 std::string Fmt(double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
+  std::snprintf(buf, sizeof buf, std::abs(v) >= 1e4 && std::abs(v) < 1e7 ? "%.0f" : "%.4g", v);
   return buf;
 }
 
@@ -137,7 +137,7 @@ void WriteTrajectoryPlot(const std::string& path, const sim::SimParams& p,
 
 void WriteLineChart(const std::string& path, const std::string& title, const std::string& x_label,
                     const std::vector<std::pair<std::string, std::vector<Series>>>& panels) {
-  const double w = 720, h = 260, margin_l = 80, margin_t = 50, gap = 60, legend_w = 170;
+  const double w = 720, h = 260, margin_l = 100, margin_t = 50, gap = 60, legend_w = 170;
   std::ostringstream s;
   const double total_h = margin_t + panels.size() * (h + gap) + 10;
   s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w + margin_l + legend_w + 20

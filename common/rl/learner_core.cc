@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <thread>
+#include <tuple>
 
 #include "config/config.h"
 
@@ -78,10 +79,11 @@ LearnerCore::LearnerCore(const config::RunConfig& config, Algo algo, int num_thr
   alloc_dim_ = p.AllocDim();
   steps_ = p.slots;
   replicas_ = config.run().replicas();
+  groups_ = config.run().groups();
   share_ = config.network().share_parameters();
   rng_.Seed(HashSeed({config.run().seed(), 0x1ea4e5u}));
   const int num_agents = share_ ? 1 : num_uavs_;
-  const int episodes_per_update = replicas_ * (share_ ? num_uavs_ : 1);
+  const int episodes_per_update = groups_ * replicas_ * (share_ ? num_uavs_ : 1);
   const bool disc = algo == Algo::kDppoil;
   for (int a = 0; a < num_agents; ++a) {
     agents_.push_back(std::make_unique<Agent>(
@@ -101,6 +103,8 @@ std::string LearnerCore::AddTrajectory(Trajectory t) {
   const std::size_t n = static_cast<std::size_t>(t.replicas) * t.steps;
   if (t.uav < 0 || t.uav >= num_uavs_) {
     cause = "uav";
+  } else if (t.group < 0 || t.group >= groups_) {
+    cause = "group";
   } else if (t.obs_dim != obs_dim_ || t.alloc_dim != alloc_dim_ || t.flight_dim != kFlightDim ||
              t.steps != steps_ || t.replicas != replicas_ || t.obs.size() != n * obs_dim_ ||
              t.a1.size() != n * kFlightDim || t.a2.size() != n * alloc_dim_ ||
@@ -153,12 +157,21 @@ double LearnerCore::CurrentAlpha() const {
 }
 
 std::vector<UpdateStats> LearnerCore::UpdateReady() {
-  const int per_agent = share_ ? num_uavs_ : 1;  // trajectories of replicas_ episodes each
+  const int per_agent = groups_ * (share_ ? num_uavs_ : 1);  // trajectories of replicas_ episodes
   std::vector<int> ready;
   for (int a = 0; a < static_cast<int>(agents_.size()); ++a) {
     if (static_cast<int>(pending_[a].size()) >= per_agent) ready.push_back(a);
   }
   if (ready.empty()) return {};
+  if (config_.run().sync() && ready.size() < agents_.size()) return {};  // the barrier
+  for (int a : ready) {
+    // Oldest data first, then a fixed order, so the batch is the same whatever the arrival order.
+    std::stable_sort(pending_[a].begin(), pending_[a].end(),
+                     [](const Trajectory& x, const Trajectory& y) {
+                       return std::make_tuple(x.policy_version, x.group, x.uav, x.first_episode) <
+                              std::make_tuple(y.policy_version, y.group, y.uav, y.first_episode);
+                     });
+  }
   const double alpha = CurrentAlpha();
   if (config_.network().anneal_learning_rate()) {
     const double left = 1.0 - static_cast<double>(episodes_) / config_.run().episodes();

@@ -4,8 +4,11 @@
 // process feeds it from topics, the in-process driver and the tests feed it directly.
 //
 // Agents: one per UAV (the paper's default), or one shared by all UAVs with
-// network.share_parameters. An agent updates on run.replicas episodes of each UAV it serves;
-// agents update in parallel on a small thread pool (per-UAV networks are independent).
+// network.share_parameters. An agent updates on run.groups x run.replicas episodes of each UAV it
+// serves, assembled in (version, group, uav) order so the result does not depend on arrival
+// order; agents update in parallel on a small thread pool (per-UAV networks are independent).
+// In sync mode (run.sync) no agent updates before every agent's batch is complete, so all UAVs'
+// versions advance together and a worker that was restarted catches up at the next barrier.
 #pragma once
 
 #include <cstdint>
@@ -38,8 +41,8 @@ class LearnerCore {
   int alloc_dim() const { return alloc_dim_; }
 
   // Accepts a trajectory into its agent's pending batch, or drops it and returns the cause
-  // ("dims", "uav", "stale", "future"), counted in drops(). Dimensions are checked here too, so
-  // a caller that forgot to validate cannot corrupt a batch.
+  // ("dims", "uav", "group", "stale", "future"), counted in drops(). Dimensions are checked here
+  // too, so a caller that forgot to validate cannot corrupt a batch.
   std::string AddTrajectory(Trajectory trajectory);
   // Adds expert pairs to the agent of s.uav; returns a drop cause or "".
   std::string AddExpertSamples(const ExpertSamples& s);
@@ -77,7 +80,7 @@ class LearnerCore {
 
   config::RunConfig config_;
   Algo algo_;
-  int num_uavs_, obs_dim_, alloc_dim_, steps_, replicas_;
+  int num_uavs_, obs_dim_, alloc_dim_, steps_, replicas_, groups_;
   bool share_;
   int num_threads_;
   std::vector<std::unique_ptr<Agent>> agents_;

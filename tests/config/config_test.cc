@@ -90,5 +90,20 @@ TEST(Config, PrintedConfigIsCompleteAndRoundTrips) {
   EXPECT_NE(ConfigToJson(c).find("\"num_sds\":50"), std::string::npos);
 }
 
+TEST(Config, RolloutHashIgnoresLearnerOnlyFields) {
+  const RunConfig base = DefaultConfig();
+  RunConfig learner = base;
+  learner.mutable_run()->set_episodes(123);
+  learner.mutable_run()->set_name("other");
+  learner.mutable_ppo()->set_epochs(3);
+  EXPECT_EQ(RolloutConfigHash(learner), RolloutConfigHash(base));
+  RunConfig scenario = base;
+  scenario.mutable_scenario()->set_num_sds(50);
+  EXPECT_NE(RolloutConfigHash(scenario), RolloutConfigHash(base));
+  RunConfig replicas = base;
+  replicas.mutable_run()->set_replicas(8);
+  EXPECT_NE(RolloutConfigHash(replicas), RolloutConfigHash(base));
+}
+
 }  // namespace
 }  // namespace uavmec::config

@@ -1,6 +1,5 @@
 uavmec_add_test(rl_test SOURCES losses_test.cc learner_core_test.cc checkpoint_test.cc
                 LIBS uavmec_rl)
 uavmec_add_test(learning_test SOURCES learning_test.cc LIBS uavmec_learner_lib uavmec_evaluation
-                LABELS slow)
+                LABELS slow TIMEOUT 300)
 target_compile_definitions(learning_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-set_tests_properties(${learning_test_TESTS} PROPERTIES TIMEOUT 300)

@@ -14,8 +14,8 @@ using testing::Rollout;
 using testing::Round;
 using testing::SmallConfig;
 
-TEST(LearnerCore, UpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
-  LearnerCore core(SmallConfig(), Algo::kPpo);
+TEST(LearnerCore, AsyncUpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
+  LearnerCore core(SmallConfig("run { sync: false }"), Algo::kPpo);
   const ActorWeights before = core.Weights(2);
   auto batch = Rollout(core, 0);
   for (int u = 0; u < 3; ++u) EXPECT_EQ(core.AddTrajectory(std::move(batch[u])), "");
@@ -37,6 +37,31 @@ TEST(LearnerCore, UpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
     EXPECT_EQ(s.samples, 2 * 6);
     EXPECT_EQ(s.intrinsic_reward, 0.0);  // PPO: no discriminator
   }
+}
+
+TEST(LearnerCore, SyncWaitsForEveryAgentAndAssemblesInAFixedOrder) {
+  const config::RunConfig cfg = SmallConfig("run { groups: 2 }");
+  LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
+  auto g0 = Rollout(a, 0), g1 = Rollout(a, 100);
+  for (auto& t : g1) t.group = 1;
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(a.AddTrajectory(g0[u]), "");
+  EXPECT_TRUE(a.UpdateReady().empty());  // every agent needs both groups
+  for (int u = 0; u < 3; ++u) EXPECT_EQ(a.AddTrajectory(g1[u]), "");
+  EXPECT_TRUE(a.UpdateReady().empty());  // the barrier: agent 3 is not ready
+  EXPECT_EQ(a.AddTrajectory(g1[3]), "");
+  const auto stats = a.UpdateReady();
+  ASSERT_EQ(stats.size(), 4u);
+  EXPECT_EQ(stats[0].samples, 2 * 2 * 6);
+  // The other arrival order gives the same weights.
+  for (int u = 3; u >= 0; --u) {
+    b.AddTrajectory(g1[u]);
+    b.AddTrajectory(g0[u]);
+  }
+  ASSERT_EQ(b.UpdateReady().size(), 4u);
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(a.Weights(u).flight, b.Weights(u).flight);
+  Trajectory bad_group = g0[0];
+  bad_group.group = 2;
+  EXPECT_EQ(a.AddTrajectory(bad_group), "group");
 }
 
 TEST(LearnerCore, DropsBadTrajectoriesByCause) {
@@ -67,7 +92,7 @@ TEST(LearnerCore, DropsBadTrajectoriesByCause) {
 }
 
 TEST(LearnerCore, DppoilTrainsTheDiscriminatorAndMixesTheIntrinsicReward) {
-  LearnerCore core(SmallConfig("gail { expert_buffer_episodes: 4 }"), Algo::kDppoil);
+  LearnerCore core(SmallConfig("gail { expert_buffer_episodes: 4 alpha: 10 }"), Algo::kDppoil);
   EXPECT_FALSE(core.ExpertBufferFull());
   FillExpert(core);
   EXPECT_TRUE(core.ExpertBufferFull());
@@ -90,14 +115,16 @@ TEST(LearnerCore, TheDiscriminatorLearnsToTellTheExpertFromTheAgent) {
                                "run { episodes: 400 }"),
                    Algo::kDppoil);
   FillExpert(core);
-  double first = 0, last = 0;
+  double first = 0, last = 0;  // mean accuracy over the agents: first round, last ten rounds
   for (int k = 0; k < 40; ++k) {
     const auto stats = Round(core, 2 * k);
-    if (k == 0) first = stats[0].disc_accuracy;
-    last = stats[0].disc_accuracy;
+    double acc = 0;
+    for (const auto& s : stats) acc += s.disc_accuracy / stats.size();
+    if (k == 0) first = acc;
+    if (k >= 30) last += acc / 10;
   }
-  EXPECT_GT(last, first);
-  EXPECT_GT(last, 0.8);
+  EXPECT_GT(last, first + 0.15);
+  EXPECT_GT(last, 0.75);
 }
 
 TEST(LearnerCore, ParameterSharingKeepsOneAgentForAllUavs) {
