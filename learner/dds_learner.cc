@@ -221,9 +221,8 @@ class DdsLearner {
       if (std::strncmp(s.run_id, cfg_.run().name().c_str(), sizeof s.run_id) != 0) {
         return Drop("run", sender, "run id '" + std::string(s.run_id) + "'");
       }
-      const transport::SampleCheck check = transport::CheckTrajectory(s, dims_);
-      if (!check.ok())
-        return Drop(transport::RejectCauseName(check.cause()), sender, check.message());
+      // Sequence first, on every message of the sender, so a gap means a message that never
+      // arrived, not one that arrived malformed.
       SenderState& st = senders_[{s.group, s.uav}];
       if (st.writer != info.publication_handle) st = SenderState{info.publication_handle, -1};
       if (static_cast<std::int64_t>(s.fragment_seq) <= st.last_seq) {
@@ -231,6 +230,10 @@ class DdsLearner {
       }
       if (st.last_seq >= 0) gaps_ += static_cast<std::int64_t>(s.fragment_seq) - st.last_seq - 1;
       st.last_seq = s.fragment_seq;
+      const transport::SampleCheck check = transport::CheckTrajectory(s, dims_);
+      if (!check.ok()) {
+        return Drop(transport::RejectCauseName(check.cause()), sender, check.message());
+      }
       rl::Trajectory t = transport::ToTrajectory(s, params_.slots);
       const std::int64_t lag = core_.version(s.uav) - t.policy_version;
       const std::string cause = core_.AddTrajectory(std::move(t));

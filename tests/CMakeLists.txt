@@ -34,3 +34,8 @@ foreach(part ${UAVMEC_PARTS} integration)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+if(UAVMEC_BUILD_BENCHMARKS AND TARGET uavmec_rl)
+  add_executable(uavmec_bench_learner bench/learner_bench.cc)
+  target_link_libraries(uavmec_bench_learner PRIVATE uavmec_rl benchmark::benchmark)
+endif()

@@ -345,12 +345,13 @@ UpdateStats Agent::Update(const std::vector<const Trajectory*>& batch, const Exp
   const bool normalize = config_.ppo().normalize_observations();
   // The first batch seeds the statistics; afterwards they are updated after the PPO epochs, so
   // the epochs see the same normalisation the behaviour policy acted with.
-  if (normalize && norm.count() == 0) norm.Update(obs_);
+  const bool seeded_now = normalize && norm.count() == 0;
+  if (seeded_now) norm.Update(obs_);
   norm.Normalize(obs_, &obs_n_);
   if (disc_ && expert && expert->size() > 0) TrainDiscriminator(*expert, &stats);
   ComputeAdvantages(disc_ && expert && expert->size() > 0 ? alpha : 0.0, &stats);
   PpoEpochs(&stats);
-  if (normalize) norm.Update(obs_);
+  if (normalize && !seeded_now) norm.Update(obs_);  // every sample counted once
   ++version_;
   return stats;
 }

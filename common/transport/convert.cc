@@ -224,7 +224,7 @@ rl::ExpertSamples ToExpertSamples(const uavmec_ExpertSamples& s) {
 }
 
 void BindUavState(uint32_t group, uint32_t uav, uint32_t episode, uint32_t slot,
-                  const std::vector<float>& positions, uavmec_UavState* out) {
+                  const std::vector<double>& positions, uavmec_UavState* out) {
   if (positions.size() % 2 != 0) {
     throw std::invalid_argument("UavState: odd number of position floats " +
                                 std::to_string(positions.size()));

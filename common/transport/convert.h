@@ -61,8 +61,8 @@ void BindExpertSamples(const rl::ExpertSamples& e, uint32_t seq, uavmec_ExpertSa
 // DDS -> rl (copies). Call only after CheckExpertSamples(...).ok().
 rl::ExpertSamples ToExpertSamples(const uavmec_ExpertSamples& s);
 
-// rl -> DDS. `positions` holds x, y per replica (2 x replicas floats) and must outlive the write.
+// rl -> DDS. `positions` holds x, y per replica (2 x replicas doubles) and must outlive the write.
 void BindUavState(uint32_t group, uint32_t uav, uint32_t episode, uint32_t slot,
-                  const std::vector<float>& positions, uavmec_UavState* out);
+                  const std::vector<double>& positions, uavmec_UavState* out);
 
 }  // namespace uavmec::transport

@@ -202,7 +202,8 @@ TEST(ConvertTest, ExpertSamplesRoundTripAndBound) {
 
 TEST(ConvertTest, UavStateBindsPositions) {
   const RunDims dims = SmallDims();
-  const std::vector<float> positions = Ramp(2 * dims.replicas, 100);
+  std::vector<double> positions;
+  for (float v : Ramp(2 * dims.replicas, 100)) positions.push_back(v);
   uavmec_UavState s;
   BindUavState(7, 1, 96, 4, positions, &s);
   EXPECT_EQ(s.group, 7u);
@@ -211,7 +212,7 @@ TEST(ConvertTest, UavStateBindsPositions) {
   EXPECT_EQ(s.slot, 4u);
   EXPECT_EQ(s.replicas, dims.replicas);
   EXPECT_TRUE(CheckUavState(s, dims).ok());
-  EXPECT_THROW(BindUavState(0, 0, 0, 0, std::vector<float>(3), &s), std::invalid_argument);
+  EXPECT_THROW(BindUavState(0, 0, 0, 0, std::vector<double>(3), &s), std::invalid_argument);
 }
 
 // The same trajectory through a real writer and reader: what the worker sends is what the

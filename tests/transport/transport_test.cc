@@ -161,7 +161,7 @@ TEST_F(TransportTest, ExpertSamplesRoundTrip) {
 }
 
 TEST_F(TransportTest, UavStateRoundTrip) {
-  const std::vector<float> positions = {10, 20, 30.5f, 40, 250, 499.75f};
+  const std::vector<double> positions = {10, 20, 30.5, 40, 250, 499.75};
   uavmec_UavState sent{};
   sent.group = 2;
   sent.uav = 1;
@@ -308,7 +308,7 @@ TEST_F(TransportTest, PartitionsIsolateRuns) {
   EXPECT_FALSE(other_run.WaitForMatch(kAbsenceWait));
   EXPECT_EQ(writer.MatchedReaders(), 1u);
 
-  const std::vector<float> positions = {1, 2};
+  const std::vector<double> positions = {1, 2};
   uavmec_UavState state{};
   state.replicas = 1;
   BindSequence(&state.positions, positions, uavmec_kMaxPositionFloats, "positions");
@@ -335,7 +335,7 @@ TEST_F(TransportTest, OverBoundSequenceFailsWithErrorAndWriterStillWorks) {
   ASSERT_TRUE(writer.WaitForMatch(kMatchTimeout));
 
   // Bypasses BindSequence (which would refuse) to reach the DDS serialiser's own bound check.
-  std::vector<float> too_many(uavmec_kMaxPositionFloats + 1, 1.0f);
+  std::vector<double> too_many(uavmec_kMaxPositionFloats + 1, 1.0);
   uavmec_UavState state{};
   state.replicas = 1;
   state.positions._buffer = too_many.data();

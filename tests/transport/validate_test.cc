@@ -138,7 +138,7 @@ TEST(ValidateTest, RunInfoChecks) {
 }
 
 TEST(ValidateTest, UavStateChecks) {
-  std::vector<float> positions = {1, 2, 3, 4, 5, 6};
+  std::vector<double> positions = {1, 2, 3, 4, 5, 6};
   uavmec_UavState s{};
   s.uav = 1;
   s.replicas = 3;

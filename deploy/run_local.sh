@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# The local launcher: a whole distributed run on this machine over the loopback DDS profile.
+#   deploy/run_local.sh [--algo dppoil|ppo] [--episodes N] [--groups G] [--replicas E]
+#                       [--config F] [--out DIR] [--seed S] [--async]
+# Starts the learner, the expert generator (DPPOIL) and G x N rollout workers as separate
+# processes, one log each in the run folder; shows one live progress line; stops every process
+# cleanly on Ctrl-C or at the end; then writes the evaluation report and two images: the learning
+# curve and the trajectories. Expects a built tree (deploy/setup.sh run builds it first).
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+bin=${UAVMEC_BIN:-$here/build/bin}
+algo=dppoil episodes=4000 groups=1 replicas=16 seed=1 async=""
+config=$here/deploy/configs/paper.pbtxt
+out=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --algo) algo=$2; shift 2 ;;
+    --episodes) episodes=$2; shift 2 ;;
+    --groups) groups=$2; shift 2 ;;
+    --replicas) replicas=$2; shift 2 ;;
+    --config) config=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --async) async=--async; shift ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    *) echo "run_local.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+for b in uavmec_learner uavmec_worker uavmec_expert uavmec_eval uavmec_plot; do
+  [ -x "$bin/$b" ] || { echo "run_local.sh: $bin/$b missing: run 'bash deploy/setup.sh build' first" >&2; exit 2; }
+done
+[ -f "$config" ] || { echo "run_local.sh: config $config not found" >&2; exit 2; }
+run="uavmec-$(date +%Y%m%d-%H%M%S)-$$"
+out=${out:-$here/runs/$run}
+mkdir -p "$out"
+export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$here/deploy/dds/loopback.xml}
+
+# Validates the config and the overrides once, before anything starts.
+"$bin/uavmec_learner" --print-config --config "$config" --episodes "$episodes" --replicas "$replicas" \
+  --groups "$groups" --seed "$seed" $async > "$out/config.pbtxt"
+uavs=$(awk '/num_uavs:/ {print $2; exit}' "$out/config.pbtxt")
+
+pids=()
+stop_all() {
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+}
+on_interrupt() {
+  echo; echo "run_local.sh: stopping every process (the learner checkpoints first)"
+  stop_all
+  echo "partial run in $out (resume: $bin/uavmec_learner --resume $out --out $out)"
+  exit 130
+}
+trap on_interrupt INT TERM
+
+"$bin/uavmec_learner" --config "$out/config.pbtxt" --algo "$algo" --run "$run" --out "$out" \
+  > "$out/learner.log" 2>&1 &
+learner=$!
+pids+=("$learner")
+if [ "$algo" = dppoil ]; then
+  "$bin/uavmec_expert" --config "$out/config.pbtxt" --run "$run" > "$out/expert.log" 2>&1 &
+  pids+=($!)
+fi
+for ((g = 0; g < groups; g++)); do
+  for ((u = 0; u < uavs; u++)); do
+    "$bin/uavmec_worker" --uav "$u" --group "$g" --replicas "$replicas" --config "$out/config.pbtxt" \
+      --run "$run" --quiet > "$out/worker_g${g}_u${u}.log" 2>&1 &
+    pids+=($!)
+  done
+done
+echo "run $run: learner, $([ "$algo" = dppoil ] && echo "expert, ")$((groups * uavs)) workers; logs in $out"
+
+start=$(date +%s)
+while kill -0 "$learner" 2>/dev/null; do
+  line=$(grep -E '^episodes ' "$out/learner.log" 2>/dev/null | tail -n 1 || true)
+  printf '\r[%4ds] %s\033[K' $(( $(date +%s) - start )) "${line:-waiting for the first update}"
+  sleep 1
+done
+set +e
+wait "$learner"
+learner_rc=$?
+set -e
+echo
+stop_all
+if [ "$learner_rc" -ne 0 ]; then
+  echo "run_local.sh: the learner failed (exit $learner_rc); see $out/learner.log" >&2
+  tail -n 5 "$out/learner.log" >&2
+  exit "$learner_rc"
+fi
+wall=$(( $(date +%s) - start ))
+echo "training done in ${wall}s"
+
+"$bin/uavmec_eval" --checkpoint "$out/latest.ckpt" --episodes 20 --out "$out/report.json" \
+  --plot "$out/trajectories.svg"
+"$bin/uavmec_plot" --metrics "$out/metrics.csv=$algo" --out "$out/learning_curve.svg" \
+  --title "$algo, $episodes episodes, $groups group(s) x $uavs UAVs"
+echo "report: $out/report.json"
+echo "images: $out/learning_curve.svg $out/trajectories.svg"

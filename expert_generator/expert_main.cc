@@ -1,0 +1,201 @@
+// uavmec_expert: runs the heuristic Expert on whole in-process worlds and publishes its
+// (o, a1, a2) samples per UAV to the learner until the learner's expert buffer is full.
+// Exit codes as uavmec_worker's: 0 done, 2 error, 3 config mismatch, 4 learner gone.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "base/rng.h"
+#include "config/config.h"
+#include "rl/rollout.h"
+#include "rollout_worker/worker.h"
+#include "sim/layout.h"
+#include "transport/convert.h"
+
+namespace {
+
+using uavmec::worker::ExitError;
+using uavmec::worker::kExitLearnerGone;
+
+struct Options {
+  std::string config_path, run;
+  int domain = 0;
+  int replicas = 0;  // 0: the config's run.replicas
+  std::uint64_t seed = 0;
+  bool has_seed = false;
+  std::int64_t max_samples = 0;  // per uav; 0: until the learner is full
+  double learner_timeout_s = 30;
+};
+
+// After the learner's buffer worth of samples, how long the learner gets to report full before
+// more episodes are sent, and the pace of those.
+constexpr auto kRefillWait = std::chrono::seconds(3);
+constexpr auto kRefillInterval = std::chrono::milliseconds(200);
+
+// Samples [begin, begin + count) of `all` as one message's worth.
+uavmec::rl::ExpertSamples Slice(const uavmec::rl::ExpertSamples& all, int begin, int count) {
+  uavmec::rl::ExpertSamples s;
+  s.uav = all.uav;
+  s.count = count;
+  s.obs_dim = all.obs_dim;
+  s.flight_dim = all.flight_dim;
+  s.alloc_dim = all.alloc_dim;
+  s.obs.assign(all.obs.begin() + static_cast<size_t>(begin) * all.obs_dim,
+               all.obs.begin() + static_cast<size_t>(begin + count) * all.obs_dim);
+  s.a1.assign(all.a1.begin() + static_cast<size_t>(begin) * all.flight_dim,
+              all.a1.begin() + static_cast<size_t>(begin + count) * all.flight_dim);
+  s.a2.assign(all.a2.begin() + static_cast<size_t>(begin) * all.alloc_dim,
+              all.a2.begin() + static_cast<size_t>(begin + count) * all.alloc_dim);
+  return s;
+}
+
+int RunExpert(const Options& o) {
+  namespace config = uavmec::config;
+  namespace transport = uavmec::transport;
+  config::RunConfig cfg = config::LoadConfigFile(o.config_path);
+  if (o.has_seed) cfg.mutable_run()->set_seed(o.seed);
+  cfg.mutable_run()->set_name(o.run);
+  config::ValidateConfig(cfg);
+  transport::RunSession session(o.run, o.domain);
+  spdlog::info("uavmec_expert: run '{}' domain {}", o.run, o.domain);
+  const auto info = uavmec::worker::WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
+  // The learner's E, groups and sync mode: the expert's episodes do not depend on them (a batch
+  // size only groups the same episodes), so they are not this process's to disagree with.
+  cfg.mutable_run()->set_replicas(static_cast<int>(info->replicas));
+  cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
+  cfg.mutable_run()->set_sync(info->sync_mode);
+  uavmec::worker::CheckSameConfig(cfg, *info);
+  // The buffer size is the learner's (gail is not part of the rollout config hash).
+  const config::RunConfig learners = config::ParseConfig(info->config_text, "RunInfo.config_text");
+  const std::int64_t buffer_episodes = learners.gail().expert_buffer_episodes();
+  const int batch = o.replicas > 0 ? o.replicas : static_cast<int>(info->replicas);
+
+  const uavmec::sim::SimParams params = config::ToSimParams(cfg);
+  const uavmec::sim::Layout layout = uavmec::sim::Layout::Generate(params);
+  const std::uint64_t seed = uavmec::HashSeed({cfg.run().seed(), 0xe4e7u});
+  transport::Writer<uavmec_ExpertSamples> writer(session.publisher());
+  uavmec::worker::LearnerWatch watch(session);
+  // Samples written before the learner's reader matched would be lost (volatile topic).
+  while (!writer.WaitForMatch(DDS_MSECS(100))) {
+    uavmec::worker::ThrowIfStopped();
+    watch.Poll();
+    if (watch.SilentFor() > o.learner_timeout_s) {
+      throw ExitError(kExitLearnerGone, "no ExpertSamples reader (learner) matched");
+    }
+  }
+
+  const int n = params.num_uavs;
+  std::vector<std::uint32_t> seq(n, 0);
+  std::vector<std::int64_t> published(n, 0);
+  auto check_learner = [&] {
+    uavmec::worker::ThrowIfStopped();
+    if (watch.SilentFor() > o.learner_timeout_s) {
+      throw ExitError(kExitLearnerGone, "the learner is gone: no LearnerStatus for " +
+                                            std::to_string(static_cast<int>(o.learner_timeout_s)) +
+                                            " s");
+    }
+  };
+  // True once the learner is full or every uav has its --max-samples.
+  auto done = [&] {
+    watch.Poll();
+    if (watch.expert_full()) return true;
+    if (o.max_samples <= 0) return false;
+    return std::all_of(published.begin(), published.end(),
+                       [&](std::int64_t p) { return p >= o.max_samples; });
+  };
+  // Uav by uav, in messages of at most kMaxSteps samples: the order in which the in-process
+  // driver fills the buffers.
+  auto publish = [&](const std::vector<uavmec::rl::ExpertSamples>& samples) {
+    for (int u = 0; u < n; ++u) {
+      const auto& all = samples[u];
+      for (int begin = 0; begin < all.count;) {
+        std::int64_t count = std::min<std::int64_t>(all.count - begin, uavmec_kMaxSteps);
+        if (o.max_samples > 0) count = std::min(count, o.max_samples - published[u]);
+        if (count <= 0) break;
+        const auto slice = Slice(all, begin, static_cast<int>(count));
+        uavmec_ExpertSamples s;
+        transport::BindExpertSamples(slice, seq[u], &s);
+        // Keep-all with limits: a full learner reader blocks the write (back-pressure); retry
+        // until it drains, unless the learner is full or gone meanwhile.
+        while (!writer.TryWrite(s)) {
+          if (done()) return;
+          check_learner();
+        }
+        ++seq[u];
+        published[u] += count;
+        begin += static_cast<int>(count);
+      }
+    }
+  };
+
+  // Exactly the learner's buffer first, episodes 0..B-1 as --inprocess uses: a ring that keeps the
+  // newest samples would otherwise hold whatever arrived last, and a sync run would not repeat.
+  publish(uavmec::rl::CollectExpertSamples(params, layout, batch, seed, 0, buffer_episodes));
+  std::int64_t episode = buffer_episodes;
+  // More only if the learner is still not full (it dropped samples, or restarted empty).
+  auto next_refill = std::chrono::steady_clock::now() + kRefillWait;
+  while (!done()) {
+    check_learner();
+    if (std::chrono::steady_clock::now() >= next_refill) {
+      publish(uavmec::rl::CollectExpertSamples(params, layout, batch, seed, episode, batch));
+      episode += batch;
+      next_refill = std::chrono::steady_clock::now() + kRefillInterval;
+    }
+    dds_sleepfor(DDS_MSECS(20));
+  }
+  spdlog::info(
+      "uavmec_expert: done after {} episodes ({} messages to uav 0): {}", episode, seq[0],
+      watch.expert_full() ? "the learner's expert buffer is full" : "--max-samples reached");
+  return 0;
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app{"uavmec_expert: publishes the heuristic Expert's samples to the uavmec learner"};
+  Options o;
+  app.add_option("--config", o.config_path, "Run config (protobuf text format), as the learner's")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--run", o.run, "Run name (the DDS partition)")->required();
+  app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
+  app.add_option("--seed", o.seed, "Run seed (overrides run.seed)");
+  app.add_option("--replicas", o.replicas,
+                 "Episodes per Expert batch (default: the learner's run.replicas)")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--max-samples", o.max_samples,
+                 "Stop after this many samples per UAV (0: when the learner is full)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--learner-timeout", o.learner_timeout_s,
+                 "Seconds without the learner before exiting with 4")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  o.has_seed = app.count("--seed") > 0;
+  uavmec::worker::InstallStopHandlers();
+  return RunExpert(o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const uavmec::worker::Stopped&) {
+    std::fprintf(stderr, "uavmec_expert: stopped by signal\n");
+    return uavmec::worker::kExitOk;
+  } catch (const uavmec::worker::ExitError& e) {
+    std::fprintf(stderr, "uavmec_expert: %s\n", e.what());
+    return e.code();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "uavmec_expert: error: %s\n", e.what());
+    return uavmec::worker::kExitError;
+  }
+}

@@ -1,0 +1,689 @@
+#include "rollout_worker/worker.h"
+
+#include <google/protobuf/text_format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <optional>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "base/rng.h"
+#include "config/config.h"
+#include "rl/actor.h"
+#include "rl/rollout.h"
+#include "sim/layout.h"
+#include "sim/sub_area.h"
+#include "transport/convert.h"
+#include "transport/validate.h"
+
+namespace uavmec::worker {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+void OnSignal(int) { g_stop = 1; }
+
+// Waits are sliced so that a signal ends them within this long.
+constexpr dds_duration_t kWaitSlice = DDS_MSECS(50);
+constexpr dds_duration_t kMatchTimeout = DDS_SECS(10);
+constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
+// While a gather waits, this worker's state is sent again this often, so a peer that lost it
+// (e.g. it matched late) still gets it.
+constexpr int64_t kRepublishNs = 100'000'000;
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
+
+void CopyString(char* dst, size_t size, const std::string& src) {
+  const size_t n = std::min(size - 1, src.size());
+  std::memcpy(dst, src.data(), n);
+  dst[n] = '\0';
+}
+
+std::string FieldValue(const google::protobuf::Message& m,
+                       const google::protobuf::FieldDescriptor* f, int index) {
+  std::string s;
+  google::protobuf::TextFormat::PrintFieldValueToString(m, f, index, &s);
+  return s;
+}
+
+bool FirstDifference(const google::protobuf::Message& a, const google::protobuf::Message& b,
+                     const std::string& prefix, std::string* out) {
+  using google::protobuf::FieldDescriptor;
+  const auto* d = a.GetDescriptor();
+  const auto* ra = a.GetReflection();
+  const auto* rb = b.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
+    const bool is_message = f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE;
+    if (f->is_repeated()) {
+      const int na = ra->FieldSize(a, f), nb = rb->FieldSize(b, f);
+      for (int j = 0; j < std::min(na, nb); ++j) {
+        const std::string at = path + "[" + std::to_string(j) + "]";
+        if (is_message) {
+          if (FirstDifference(ra->GetRepeatedMessage(a, f, j), rb->GetRepeatedMessage(b, f, j), at,
+                              out)) {
+            return true;
+          }
+        } else if (FieldValue(a, f, j) != FieldValue(b, f, j)) {
+          *out = at + " is " + FieldValue(a, f, j) + " here, " + FieldValue(b, f, j) +
+                 " at the learner";
+          return true;
+        }
+      }
+      if (na != nb) {
+        *out = path + " has " + std::to_string(na) + " entries here, " + std::to_string(nb) +
+               " at the learner";
+        return true;
+      }
+    } else if (is_message) {
+      // GetMessage gives the default instance of an unset field, so unset and all-default match.
+      if (FirstDifference(ra->GetMessage(a, f), rb->GetMessage(b, f), path, out)) return true;
+    } else if (FieldValue(a, f, -1) != FieldValue(b, f, -1)) {
+      *out = path + " is " + FieldValue(a, f, -1) + " here, " + FieldValue(b, f, -1) +
+             " at the learner";
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+void InstallStopHandlers() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool StopRequested() { return g_stop != 0; }
+
+void ThrowIfStopped() {
+  if (StopRequested()) throw Stopped();
+}
+
+std::string ConfigDifference(const config::RunConfig& mine, const config::RunConfig& learners) {
+  std::string out;
+  FirstDifference(mine, learners, "", &out);
+  return out;
+}
+
+std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const transport::RunSession& session,
+                                               const std::string& run, int domain,
+                                               double timeout_s) {
+  transport::Reader<uavmec_RunInfo> reader(session.subscriber());
+  auto info = std::make_unique<uavmec_RunInfo>();
+  bool got = false;
+  const int64_t deadline = NowNs() + Seconds(timeout_s);
+  while (!got) {
+    ThrowIfStopped();
+    // RunInfo has no sequences (its strings are inline arrays), so a plain copy owns everything.
+    reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
+      std::memcpy(info.get(), &s, sizeof s);
+      got = true;
+    });
+    if (got) break;
+    if (NowNs() >= deadline) {
+      throw ExitError(kExitLearnerGone,
+                      "no RunInfo for run '" + run + "' on domain " + std::to_string(domain) +
+                          " within " + std::to_string(static_cast<int>(timeout_s)) +
+                          " s: is the learner running with the same --run, --domain and "
+                          "CYCLONEDDS_URI?");
+    }
+    reader.WaitForData(kWaitSlice);
+  }
+  if (info->protocol_version != uavmec_kProtocolVersion) {
+    throw ExitError(kExitConfigMismatch,
+                    "the learner speaks protocol version " +
+                        std::to_string(info->protocol_version) + ", this build " +
+                        std::to_string(uavmec_kProtocolVersion) + ": rebuild from the same IDL");
+  }
+  const transport::SampleCheck check = transport::CheckRunInfo(*info);
+  if (!check.ok()) {
+    throw ExitError(kExitConfigMismatch, "the learner's RunInfo is invalid: " + check.message());
+  }
+  if (std::strncmp(info->run_id, run.c_str(), sizeof info->run_id) != 0) {
+    spdlog::warn("RunInfo names run '{}' in partition '{}'", info->run_id, run);
+  }
+  return info;
+}
+
+void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) {
+  if (config::RolloutConfigHash(mine) == info.config_hash) return;
+  std::string diff;
+  try {
+    const config::RunConfig learners =
+        config::ParseConfig(std::string(info.config_text), "RunInfo.config_text");
+    diff = ConfigDifference(config::RolloutPart(mine), config::RolloutPart(learners));
+  } catch (const std::exception& e) {
+    diff = std::string("the learner's config text does not parse here (") + e.what() + ")";
+  }
+  if (diff.empty()) diff = "hashes differ but no field does (a different build of config.proto?)";
+  throw ExitError(kExitConfigMismatch, "config mismatch with the learner: " + diff);
+}
+
+LearnerWatch::LearnerWatch(const transport::RunSession& session)
+    : reader_(session.subscriber()), last_heard_ns_(NowNs()) {}
+
+void LearnerWatch::Poll() {
+  reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
+    last_heard_ns_ = NowNs();
+    if (learner_id_ != s.process_id) {
+      if (!learner_id_.empty()) ++incarnations_;
+      learner_id_ = s.process_id;
+    }
+    if (s.finished) finished_ = true;
+    expert_full_ = s.expert_full;
+  });
+}
+
+double LearnerWatch::SilentFor() const { return (NowNs() - last_heard_ns_) * 1e-9; }
+
+void LearnerWatch::Rearm() { last_heard_ns_ = NowNs(); }
+
+std::string ProcessId(const char* role) {
+  char host[64] = "host";
+  gethostname(host, sizeof host - 1);
+  std::string id = std::string(role) + "@" + host + ":" + std::to_string(getpid());
+  if (id.size() > uavmec_kMaxNameLength) id.resize(uavmec_kMaxNameLength);
+  return id;
+}
+
+namespace {
+
+// One episode batch's slot position (episode id of replica 0, slot), ordered as played.
+using SlotKey = std::pair<uint32_t, uint32_t>;
+
+class Worker {
+ public:
+  Worker(const WorkerOptions& o, const config::RunConfig& cfg, const uavmec_RunInfo& info,
+         const transport::RunSession& session)
+      : o_(o),
+        params_(config::ToSimParams(cfg)),
+        layout_(sim::Layout::Generate(params_)),
+        dims_(transport::RunDims::FromRunInfo(info)),
+        groups_(static_cast<int>(info.groups)),
+        sync_(info.sync_mode),
+        replicas_(cfg.run().replicas()),
+        seed_(cfg.run().seed()),
+        peer_timeout_(Seconds(cfg.run().peer_timeout_s())),
+        sub_(params_, layout_, o.uav, replicas_),
+        actor_(params_.ObsDim(), params_.AllocDim(), cfg.network().hidden(),
+               cfg.network().layers()),
+        recorder_(o.uav, replicas_, params_.slots, params_.ObsDim(), params_.AllocDim()),
+        weights_reader_(session.subscriber()),
+        state_reader_(session.subscriber()),
+        state_writer_(session.publisher()),
+        trajectory_writer_(session.publisher()),
+        status_writer_(session.publisher()),
+        watch_(session),
+        process_id_(ProcessId("worker")) {
+    const int n = params_.num_uavs;
+    all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);
+    own_pos_.resize(2 * replicas_);
+    obs_.resize(static_cast<size_t>(params_.ObsDim()) * replicas_);
+    a1_.resize(2 * replicas_);
+    a2_.resize(static_cast<size_t>(params_.AllocDim()) * replicas_);
+    reward_.resize(replicas_);
+    terms_.resize(sim::kNumRewardTerms * replicas_);
+    episode_ids_.resize(replicas_);
+    peers_.resize(n);
+    for (int u = 0; u < n; ++u) peers_[u].centre = sim::SubAreaBounds(params_, u).Centre();
+  }
+
+  int Run() {
+    WaitForFirstWeights();
+    // Volatile topics lose what is written before a reader matched: give the group's other
+    // workers and the learner a chance to appear first (the lockstep recovers if they are late).
+    const uint32_t peers = static_cast<uint32_t>(params_.num_uavs - 1);
+    if (peers > 0) {
+      // Both directions: a reader drops what a writer sends before the reader has matched it,
+      // even when the writer already sees the reader.
+      if (!state_writer_.WaitForMatch(kMatchTimeout, peers) ||
+          !state_reader_.WaitForMatch(kMatchTimeout, peers)) {
+        spdlog::warn("only {} / {} of the {} peer workers matched after {} s; starting anyway",
+                     state_writer_.MatchedReaders(), state_reader_.MatchedWriters(), peers,
+                     kMatchTimeout / DDS_NSECS_IN_SEC);
+      }
+      // The peers' own match of this worker's writer completes within milliseconds of ours;
+      // without this settle time the first slot-0 state is often lost to one of them.
+      dds_sleepfor(kMatchSettle);
+    }
+    if (!trajectory_writer_.WaitForMatch(kMatchTimeout)) {
+      spdlog::warn("no Trajectory reader (learner) matched after {} s; starting anyway",
+                   kMatchTimeout / DDS_NSECS_IN_SEC);
+    }
+    int64_t batches = 0;
+    int64_t k_version = -1;
+    int k = 0;
+    for (;;) {
+      ThrowIfStopped();
+      watch_.Poll();
+      if (watch_.finished()) {
+        Log("the learner finished; exiting after {} batches", batches);
+        return kExitOk;
+      }
+      if (o_.max_batches > 0 && batches >= o_.max_batches) {
+        Log("played --max-batches {}; exiting", o_.max_batches);
+        return kExitOk;
+      }
+      if (batches > 0) {
+        if (sync_) {
+          if (!WaitForVersion(played_version_ + 1)) return kExitOk;  // finished while waiting
+        } else {
+          TakeWeights();
+        }
+      }
+      const int64_t v = version_;
+      if (v != k_version) {
+        k_version = v;
+        k = 0;
+      }
+      int64_t first = rl::BatchFirstEpisode(v, groups_, o_.group, sync_ ? 0 : k, replicas_);
+      // Async workers of one world may pick up new weights at different batches; the world's
+      // uav 0 then decides the episode so that the lockstep does not fall apart.
+      if (!sync_ && o_.uav != 0) first = LeaderEpisode(first);
+      const auto start = std::chrono::steady_clock::now();
+      const int64_t timeouts_before = timeouts_;
+      PlayBatch(first, v);
+      ++k;
+      ++batches;
+      if (!o_.quiet) {
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count();
+        spdlog::info("batch {}: episodes {}..{} version {} timeouts {} ({} total) {:.0f} ms",
+                     batches, first, first + replicas_ - 1, v, timeouts_ - timeouts_before,
+                     timeouts_, ms);
+      }
+    }
+  }
+
+ private:
+  struct Peer {
+    sim::Point centre{};
+    std::map<SlotKey, std::vector<double>> pending;  // received, not yet used
+    std::vector<double> last;                        // positions used at the last gather
+  };
+
+  template <typename... A>
+  void Log(spdlog::format_string_t<A...> fmt, A&&... args) {
+    if (!o_.quiet) spdlog::info(fmt, std::forward<A>(args)...);
+  }
+
+  void LogOnce(const std::string& key, const std::string& message) {
+    if (logged_.insert(key).second) spdlog::warn("{} (logged once)", message);
+  }
+
+  // Imports the newest valid weights of this uav, if newer than those in use (or whatever their
+  // version, with accept_any: a resumed learner may republish an older version); true if it did.
+  bool TakeWeights(bool accept_any = false) {
+    bool imported = false;
+    weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t&) {
+      if (w.uav != static_cast<uint32_t>(o_.uav)) return;
+      const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
+      if (!check.ok()) {
+        LogOnce(std::string("weights ") + RejectCauseName(check.cause()),
+                "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
+        return;
+      }
+      if (have_weights_ && !accept_any && static_cast<int64_t>(w.version) <= version_) {
+        // Kept: if this came from a learner that resumed at an older or equal version, the
+        // worker adopts it once it notices the new learner (see WaitForVersion).
+        stash_ = transport::ToWeights(w);
+        return;
+      }
+      try {
+        actor_.ImportWeights(transport::ToWeights(w));
+      } catch (const std::invalid_argument& e) {
+        LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
+        return;
+      }
+      version_ = w.version;
+      have_weights_ = true;
+      imported = true;
+      stash_.reset();
+    });
+    if (accept_any && !imported && stash_) {
+      actor_.ImportWeights(*stash_);
+      version_ = stash_->version;
+      stash_.reset();
+      imported = true;
+    }
+    return imported;
+  }
+
+  void WaitForFirstWeights() {
+    watch_.Rearm();
+    while (!TakeWeights()) {
+      ThrowIfStopped();
+      watch_.Poll();
+      if (watch_.SilentFor() > o_.learner_timeout_s) {
+        throw ExitError(kExitLearnerGone,
+                        "no PolicyWeights for uav " + std::to_string(o_.uav) +
+                            " and no learner heard for " +
+                            std::to_string(static_cast<int>(o_.learner_timeout_s)) + " s");
+      }
+      weights_reader_.WaitForData(kWaitSlice);
+    }
+    Log("weights version {} imported", version_);
+  }
+
+  // Sync mode: blocks until weights of at least `version` are imported. False if the learner
+  // finished meanwhile. If another learner takes over meanwhile (resumed from a checkpoint that
+  // may predate this worker's last batch, so that batch is lost), returns with that learner's
+  // weights whatever their version: the caller replays the batch, which in sync mode is the same
+  // batch again (same episode ids, same sampling seed).
+  bool WaitForVersion(int64_t version) {
+    watch_.Rearm();
+    // Against the learner the batch was played for: one that started in between may never have
+    // received it.
+    const int incarnation = batch_incarnation_;
+    bool restarted = false;
+    for (;;) {
+      if (TakeWeights(restarted) && restarted) {
+        Log("a new learner took over at version {}; replaying", version_);
+        return true;
+      }
+      if (version_ >= version) return true;
+      ThrowIfStopped();
+      watch_.Poll();
+      restarted = restarted || watch_.incarnations() != incarnation;
+      if (watch_.finished()) {
+        Log("the learner finished; exiting");
+        return false;
+      }
+      if (watch_.SilentFor() > o_.learner_timeout_s) {
+        throw ExitError(kExitLearnerGone,
+                        "the learner is gone: no LearnerStatus for " +
+                            std::to_string(static_cast<int>(o_.learner_timeout_s)) +
+                            " s while waiting for weights version " + std::to_string(version));
+      }
+      weights_reader_.WaitForData(kWaitSlice);
+    }
+  }
+
+  // The episode uav 0 of this world announces at slot 0 of its next batch, or `own` if it says
+  // nothing within the peer timeout.
+  int64_t LeaderEpisode(int64_t own) {
+    const int64_t deadline = NowNs() + peer_timeout_;
+    for (;;) {
+      DrainStates();
+      for (const auto& [key, positions] : peers_[0].pending) {
+        if (key.second == 0 && !IsPlayed(key.first)) return key.first;
+      }
+      ThrowIfStopped();
+      if (NowNs() >= deadline) return own;
+      state_reader_.WaitForData(kWaitSlice);
+    }
+  }
+
+  bool IsPlayed(uint32_t episode) const {
+    return std::find(played_.begin(), played_.end(), episode) != played_.end();
+  }
+
+  // True for a received state that can no longer be used: an earlier slot of the current episode
+  // or one of an episode already played.
+  bool IsStale(const SlotKey& key) const {
+    if (key.first == episode_) return key.second < needed_slot_;
+    return IsPlayed(key.first);
+  }
+
+  // Moves every received UavState of this world's other workers into their `pending`.
+  void DrainStates() {
+    state_reader_.Take([this](const uavmec_UavState& s, const dds_sample_info_t&) {
+      if (s.group != static_cast<uint32_t>(o_.group) || s.uav == static_cast<uint32_t>(o_.uav)) {
+        return;
+      }
+      const transport::SampleCheck check = transport::CheckUavState(s, dims_);
+      if (!check.ok()) {
+        LogOnce("state " + std::to_string(s.uav) + RejectCauseName(check.cause()),
+                "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
+        return;
+      }
+      const SlotKey key{s.episode, s.slot};
+      if (IsStale(key)) return;
+      Peer& peer = peers_[s.uav];
+      const auto view = transport::View(s.positions);
+      peer.pending[key].assign(view.begin(), view.end());
+      // A peer runs ahead by one slot at most while it waits for us; more means it has moved on
+      // without us, and its oldest unused states only cost memory.
+      while (peer.pending.size() > static_cast<size_t>(2 * (params_.slots + 1))) {
+        peer.pending.erase(peer.pending.begin());
+      }
+    });
+  }
+
+  void PublishState(uint32_t slot) {
+    for (int r = 0; r < replicas_; ++r) {
+      own_pos_[2 * r] = sub_.position(r)[0];
+      own_pos_[2 * r + 1] = sub_.position(r)[1];
+    }
+    WriteState(slot);
+  }
+
+  // Sends own_pos_ as this worker's state at `slot` of the current episode.
+  void WriteState(uint32_t slot) {
+    uavmec_UavState s;
+    transport::BindUavState(o_.group, o_.uav, episode_, slot, own_pos_, &s);
+    state_writer_.Write(s);
+  }
+
+  void SetPeerPositions(int u, const double* p) {
+    for (int r = 0; r < replicas_; ++r) {
+      all_pos_[(static_cast<size_t>(u) * replicas_ + r) * 2] = p[2 * r];
+      all_pos_[(static_cast<size_t>(u) * replicas_ + r) * 2 + 1] = p[2 * r + 1];
+    }
+  }
+
+  // Fills all_pos_ with every other UAV's positions at the start of `slot` of the current
+  // episode. A peer that sends nothing for the peer timeout, or whose newer states show it has
+  // moved past this slot, counts a timeout and keeps its last known position.
+  void Gather(uint32_t slot) {
+    needed_slot_ = slot;
+    const int n = params_.num_uavs;
+    const SlotKey want{episode_, slot};
+    std::vector<bool> have(n, false);
+    have[o_.uav] = true;
+    int missing = n - 1;
+    // What arrived for earlier slots (late or repeated) must not pass for a newer state below.
+    for (Peer& peer : peers_) {
+      for (auto it = peer.pending.begin(); it != peer.pending.end();) {
+        it = IsStale(it->first) ? peer.pending.erase(it) : std::next(it);
+      }
+    }
+    const int64_t deadline = NowNs() + peer_timeout_;
+    int64_t next_publish = NowNs() + kRepublishNs;
+    for (;;) {
+      DrainStates();
+      for (int u = 0; u < n; ++u) {
+        if (have[u]) continue;
+        Peer& peer = peers_[u];
+        const auto it = peer.pending.find(want);
+        if (it != peer.pending.end()) {
+          peer.last = std::move(it->second);
+          SetPeerPositions(u, peer.last.data());
+          peer.pending.erase(peer.pending.begin(), std::next(it));
+          have[u] = true;
+          --missing;
+        }
+      }
+      if (missing == 0) return;
+      ThrowIfStopped();
+      bool expired = NowNs() >= deadline;
+      if (!expired) {
+        // States arrive in order per writer, so a usable newer one means ours will never come.
+        expired = true;
+        for (int u = 0; u < n; ++u) {
+          if (!have[u] && peers_[u].pending.empty()) expired = false;
+        }
+      }
+      if (expired) break;
+      if (NowNs() >= next_publish) {
+        WriteState(slot);
+        next_publish = NowNs() + kRepublishNs;
+      }
+      state_reader_.WaitForData(std::min<dds_duration_t>(kWaitSlice, deadline - NowNs()));
+    }
+    for (int u = 0; u < n; ++u) {
+      if (have[u]) continue;
+      ++timeouts_;
+      Peer& peer = peers_[u];
+      if (slot == 0 || peer.last.empty()) {
+        // A new episode starts anew: the previous episode's position says nothing.
+        peer.last.assign(2 * replicas_, 0.0f);
+        for (int r = 0; r < replicas_; ++r) {
+          peer.last[2 * r] = peer.centre[0];
+          peer.last[2 * r + 1] = peer.centre[1];
+        }
+      }
+      SetPeerPositions(u, peer.last.data());
+      LogOnce("timeout " + std::to_string(u),
+              "no UavState from uav " + std::to_string(u) + " of group " +
+                  std::to_string(o_.group) + " for episode " + std::to_string(episode_) + " slot " +
+                  std::to_string(slot) + "; using its last known position");
+    }
+  }
+
+  void PlayBatch(int64_t first, int64_t version) {
+    batch_incarnation_ = watch_.incarnations();
+    for (int r = 0; r < replicas_; ++r) episode_ids_[r] = first + r;
+    episode_ = static_cast<uint32_t>(first);
+    needed_slot_ = 0;
+    sub_.Reset(seed_, episode_ids_.data());
+    Rng rng(rl::SamplingSeed(seed_, first, o_.uav));
+    recorder_.Begin(o_.group, first, version, fragment_seq_);
+    PublishState(0);
+    Gather(0);
+    for (int t = 0; t < params_.slots; ++t) {
+      sub_.Observe(all_pos_.data(), obs_.data());
+      actor_.Act(obs_.data(), replicas_, &rng, a1_.data(), a2_.data(), recorder_.logp_flight(t),
+                 recorder_.logp_alloc(t));
+      recorder_.RecordActions(t, obs_.data(), a1_.data(), a2_.data());
+      sub_.Step(a1_.data(), a2_.data());
+      PublishState(t + 1);
+      Gather(t + 1);
+      sub_.FinishSlot(all_pos_.data(), reward_.data(), terms_.data());
+      recorder_.RecordOutcome(t, reward_.data(), terms_.data());
+    }
+    recorder_.Finish(sub_);
+    played_.push_back(episode_);
+    if (played_.size() > 8) played_.pop_front();
+    PublishTrajectory();
+    PublishStatus();
+    played_version_ = version;
+  }
+
+  void PublishTrajectory() {
+    uavmec_Trajectory s;
+    transport::TrajectoryScratch keep;
+    transport::BindTrajectory(recorder_.trajectory(), o_.run, &keep, &s);
+    if (!trajectory_writer_.TryWrite(s)) {
+      // Back-pressure past kMaxBlockingTime: the learner will see a fragment_seq gap.
+      spdlog::warn("Trajectory {} not sent: the learner did not keep up", fragment_seq_);
+    }
+    ++fragment_seq_;
+  }
+
+  void PublishStatus() {
+    uavmec_WorkerStatus s;
+    std::memset(&s, 0, sizeof s);
+    CopyString(s.process_id, sizeof s.process_id, process_id_);
+    CopyString(s.run_id, sizeof s.run_id, o_.run);
+    s.group = o_.group;
+    s.uav = o_.uav;
+    s.episode = episode_;
+    s.version = static_cast<uint32_t>(version_);
+    s.timeouts = static_cast<uint32_t>(timeouts_);
+    status_writer_.Write(s);
+  }
+
+  const WorkerOptions& o_;
+  const sim::SimParams params_;
+  const sim::Layout layout_;
+  const transport::RunDims dims_;
+  const int groups_;
+  const bool sync_;
+  const int replicas_;
+  const uint64_t seed_;
+  const dds_duration_t peer_timeout_;
+
+  sim::SubAreaBatch sub_;
+  rl::Actor actor_;
+  rl::TrajectoryRecorder recorder_;
+  transport::Reader<uavmec_PolicyWeights> weights_reader_;
+  transport::Reader<uavmec_UavState> state_reader_;
+  transport::Writer<uavmec_UavState> state_writer_;
+  transport::Writer<uavmec_Trajectory> trajectory_writer_;
+  transport::Writer<uavmec_WorkerStatus> status_writer_;
+  LearnerWatch watch_;
+  std::string process_id_;
+
+  int64_t version_ = 0;
+  bool have_weights_ = false;
+  int64_t played_version_ = -1;
+  std::optional<rl::ActorWeights> stash_;  // the newest weights not newer than those in use
+  int batch_incarnation_ = 0;  // LearnerWatch::incarnations() when the last batch started
+  uint64_t fragment_seq_ = 0;
+  int64_t timeouts_ = 0;
+  uint32_t episode_ = 0;
+  uint32_t needed_slot_ = 0;
+  std::deque<uint32_t> played_;  // the last few episode ids played (their states are stale)
+  std::vector<Peer> peers_;
+  std::vector<double> all_pos_;  // [uav][replica][x, y]
+  std::vector<double> own_pos_;
+  std::vector<float> obs_, a1_, a2_, reward_, terms_;
+  std::vector<int64_t> episode_ids_;
+  std::set<std::string> logged_;
+};
+
+}  // namespace
+
+int RunWorker(const WorkerOptions& o) {
+  config::RunConfig cfg = config::LoadConfigFile(o.config_path);
+  if (o.replicas > 0) cfg.mutable_run()->set_replicas(o.replicas);
+  if (o.seed) cfg.mutable_run()->set_seed(*o.seed);
+  cfg.mutable_run()->set_name(o.run);
+  config::ValidateConfig(cfg);
+
+  transport::RunSession session(o.run, o.domain);
+  spdlog::info("uavmec_worker: uav {} group {} replicas {} run '{}' domain {}", o.uav, o.group,
+               cfg.run().replicas(), o.run, o.domain);
+  const auto info = WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
+  // Groups and the sync mode are the learner's to choose (its --groups / --async): take them
+  // from RunInfo rather than fail on a config file that does not repeat them.
+  cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
+  cfg.mutable_run()->set_sync(info->sync_mode);
+  CheckSameConfig(cfg, *info);
+  if (o.uav < 0 || static_cast<uint32_t>(o.uav) >= info->num_uavs) {
+    throw ExitError(kExitConfigMismatch, "--uav " + std::to_string(o.uav) + " is not below the " +
+                                             std::to_string(info->num_uavs) + " UAVs of the run");
+  }
+  if (o.group < 0 || static_cast<uint32_t>(o.group) >= info->groups) {
+    throw ExitError(kExitConfigMismatch, "--group " + std::to_string(o.group) +
+                                             " is not below the run's " +
+                                             std::to_string(info->groups) + " groups");
+  }
+  Worker worker(o, cfg, *info, session);
+  return worker.Run();
+}
+
+}  // namespace uavmec::worker

@@ -1,0 +1,387 @@
+// Integration tests: the real processes (uavmec_learner, uavmec_worker, uavmec_expert) talking
+// real DDS on the loopback profile. Each test has its own run name and DDS domain, so tests can
+// run in parallel.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "config/config.h"
+#include "process.h"
+#include "rl/checkpoint_io.h"
+#include "rl/rollout.h"
+#include "sim/world.h"
+#include "transport/convert.h"
+#include "transport/endpoint.h"
+#include "transport/entity.h"
+
+namespace uavmec {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::Process;
+using testing::WaitFor;
+
+constexpr char kSmall[] =
+    "network { hidden: 32 } gail { expert_buffer_episodes: 8 } "
+    "run { replicas: 4 checkpoint_every_updates: 2 peer_timeout_s: 0.5 ";
+
+class Integration : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = ::testing::TempDir() + "/uavmec_it_" + name + "_" + std::to_string(getpid());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    run_ = "it-" + name + "-" + std::to_string(getpid());
+    domain_ = 20 + getpid() % 200;
+    setenv("CYCLONEDDS_URI",
+           ("file://" + std::string(UAVMEC_SOURCE_DIR) + "/deploy/dds/loopback.xml").c_str(), 1);
+  }
+  void TearDown() override {
+    if (!HasFailure()) std::filesystem::remove_all(dir_);
+  }
+
+  // Writes a config (kSmall plus `run_extra` inside run { } and `scenario_extra` inside
+  // scenario { }, which always has 10 slots) and returns its path.
+  std::string Config(const std::string& run_extra, const std::string& scenario_extra = "",
+                     const std::string& file = "config.pbtxt") {
+    const std::string path = dir_ + "/" + file;
+    std::ofstream(path) << kSmall << run_extra << " } scenario { slots: 10 " << scenario_extra
+                        << " }\n";
+    return path;
+  }
+  std::string Bin(const char* name) const { return std::string(UAVMEC_BIN_DIR) + "/" + name; }
+  std::vector<std::string> Common() const {
+    return {"--run", run_, "--domain", std::to_string(domain_)};
+  }
+  std::unique_ptr<Process> Learner(const std::string& config, const std::string& algo,
+                                   std::vector<std::string> extra = {},
+                                   const std::string& out = "") {
+    std::vector<std::string> argv = {Bin("uavmec_learner"),
+                                     "--config",
+                                     config,
+                                     "--algo",
+                                     algo,
+                                     "--out",
+                                     out.empty() ? dir_ + "/run" : out};
+    for (auto& a : Common()) argv.push_back(a);
+    for (auto& a : extra) argv.push_back(a);
+    return std::make_unique<Process>(argv,
+                                     dir_ + "/learner" + std::to_string(learners_++) + ".log");
+  }
+  std::unique_ptr<Process> Worker(int uav, int group, const std::string& config,
+                                  const std::string& tag = "") {
+    std::vector<std::string> argv = {
+        Bin("uavmec_worker"), "--uav", std::to_string(uav), "--group", std::to_string(group),
+        "--replicas",         "4",     "--config",          config};
+    for (auto& a : Common()) argv.push_back(a);
+    return std::make_unique<Process>(argv, dir_ + "/worker_g" + std::to_string(group) + "_u" +
+                                               std::to_string(uav) + tag + ".log");
+  }
+  std::vector<std::unique_ptr<Process>> Workers(const std::string& config, int groups = 1) {
+    std::vector<std::unique_ptr<Process>> w;
+    for (int g = 0; g < groups; ++g)
+      for (int u = 0; u < 4; ++u) w.push_back(Worker(u, g, config));
+    return w;
+  }
+  nlohmann::json Summary(const std::string& out = "") const {
+    std::ifstream in((out.empty() ? dir_ + "/run" : out) + "/learner_summary.json");
+    return nlohmann::json::parse(in);
+  }
+  int MetricsRows(const std::string& out = "") const {
+    std::ifstream in((out.empty() ? dir_ + "/run" : out) + "/metrics.csv");
+    int rows = -1;  // the header
+    for (std::string line; std::getline(in, line);) ++rows;
+    return rows;
+  }
+  static void ExpectExit(Process& p, int code, std::chrono::milliseconds timeout,
+                         const char* what) {
+    const auto rc = p.Wait(timeout);
+    ASSERT_TRUE(rc.has_value()) << what << " did not exit in time; log:\n" << p.Log();
+    EXPECT_EQ(*rc, code) << what << " log:\n" << p.Log();
+  }
+
+  std::string dir_, run_;
+  int domain_ = 0, learners_ = 0;
+};
+
+// (a) A short run: the version advances, every worker receives every version's weights (sync
+// mode: a batch of version v is only accepted from a worker that holds v), and every
+// fragment_seq arrives without a gap.
+TEST_F(Integration, ShortRunAdvancesVersionsWithoutGaps) {
+  const std::string cfg = Config("episodes: 40");
+  auto learner = Learner(cfg, "ppo");
+  auto workers = Workers(cfg);
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_TRUE(s["finished"].get<bool>());
+  EXPECT_EQ(s["version"], 10);
+  EXPECT_EQ(s["fragment_gaps"], 0);
+  EXPECT_EQ(s["accepted"], 40);
+  EXPECT_TRUE(s["drops"].empty()) << s.dump();
+  ASSERT_EQ(s["senders"].size(), 4u);
+  for (const auto& sender : s["senders"]) {
+    EXPECT_EQ(sender["accepted"], 10) << sender.dump();
+    EXPECT_EQ(sender["last_seq"], 9) << sender.dump();
+  }
+  EXPECT_EQ(MetricsRows(), 10);
+}
+
+// DPPOIL with the expert generator: the expert buffer fills over DDS, then learning proceeds.
+TEST_F(Integration, DppoilFillsTheExpertBufferFromTheExpertGenerator) {
+  const std::string cfg = Config("episodes: 16");
+  auto learner = Learner(cfg, "dppoil");
+  auto expert = std::make_unique<Process>(
+      std::vector<std::string>{Bin("uavmec_expert"), "--config", cfg, "--run", run_, "--domain",
+                               std::to_string(domain_)},
+      dir_ + "/expert.log");
+  auto workers = Workers(cfg);
+  ExpectExit(*learner, 0, 90s, "learner");
+  ExpectExit(*expert, 0, 20s, "expert");
+  const auto s = Summary();
+  EXPECT_EQ(s["version"], 4);
+  EXPECT_GE(s["expert_samples"].get<int>(),
+            4 * 8 * 10);  // every UAV's buffer: 8 episodes x 10 slots
+}
+
+// (b) kill -9 one worker mid-run and restart it: the run completes, and the restarted worker
+// catches up to the current weights (its trajectories keep being accepted to the end).
+TEST_F(Integration, KilledWorkerRestartsAndCatchesUp) {
+  const std::string cfg = Config("episodes: 160");
+  auto learner = Learner(cfg, "ppo");
+  auto workers = Workers(cfg);
+  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 5; }, 60s)) << learner->Log();
+  workers[2]->Signal(SIGKILL);
+  ASSERT_TRUE(workers[2]->Wait(5s).has_value());
+  const int version_at_kill = MetricsRows();
+  std::this_thread::sleep_for(1s);
+  workers[2] = Worker(2, 0, cfg, "_restarted");
+  ExpectExit(*learner, 0, 100s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_EQ(s["version"], 40);
+  // Sync mode: every version needs every UAV's batch, so UAV 2's restarted worker delivered the
+  // batches of every version after the kill (it caught up), each accepted.
+  for (const auto& sender : s["senders"]) {
+    if (sender["uav"] == 2) {
+      EXPECT_GE(sender["accepted"].get<int>(), 40 - version_at_kill - 1) << s.dump();
+    }
+  }
+}
+
+// (c) SIGTERM the learner, start it again with --resume: version, Adam moments and normalisers
+// continue from the checkpoint.
+TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
+  const std::string cfg = Config("episodes: 80");
+  const std::string out = dir_ + "/run";
+  auto learner = Learner(cfg, "ppo");
+  auto workers = Workers(cfg);
+  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 6; }, 60s)) << learner->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
+  const checkpoint::Checkpoint at_stop = rl::ReadCheckpointFile(out + "/latest.ckpt");
+  const std::int64_t v = at_stop.version();
+  ASSERT_GE(v, 6);
+  ASSERT_LT(v, 20);
+  const auto& net = at_stop.agents(1).networks(0);  // uav 1's flight policy
+  EXPECT_EQ(net.adam().step(), v * 10 * 4);         // epochs x minibatches per update
+  EXPECT_DOUBLE_EQ(at_stop.agents(1).obs_stats().count(), v * 4 * 10);
+
+  auto resumed = Learner(cfg, "ppo", {"--resume", out});
+  ExpectExit(*resumed, 0, 90s, "resumed learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const checkpoint::Checkpoint end = rl::ReadCheckpointFile(out + "/latest.ckpt");
+  EXPECT_EQ(end.version(), 20);
+  // Had the optimiser or the normaliser restarted, these would count only the resumed updates.
+  EXPECT_EQ(end.agents(1).networks(0).adam().step(), 20 * 10 * 4);
+  EXPECT_DOUBLE_EQ(end.agents(1).obs_stats().count(), 20 * 4 * 10);
+  EXPECT_EQ(end.counters().episodes(), 80);
+  EXPECT_EQ(MetricsRows(), 20);  // the resumed learner appended to the same metrics.csv
+}
+
+std::string WeightsHash(const std::string& ckpt_path) {
+  const checkpoint::Checkpoint c = rl::ReadCheckpointFile(ckpt_path);
+  std::uint64_t h = 1469598103934665603ULL;
+  for (const auto& agent : c.agents()) {
+    for (const auto& net : agent.networks()) {
+      for (float p : net.params()) {
+        std::uint32_t bits;
+        std::memcpy(&bits, &p, sizeof bits);
+        h = (h ^ bits) * 1099511628211ULL;
+      }
+    }
+  }
+  return std::to_string(h);
+}
+
+// (d) Sync mode: the same seed gives bit-identical weights, another seed does not; and the DDS
+// run equals the in-process driver on the same config.
+TEST_F(Integration, SyncRunsAreBitReproducible) {
+  std::vector<std::string> hashes;
+  for (const char* seed : {"7", "7", "8"}) {
+    const std::string cfg = Config(std::string("episodes: 24 seed: ") + seed, "",
+                                   std::string("config_") + seed + ".pbtxt");
+    const std::string out = dir_ + "/run_" + std::to_string(hashes.size());
+    auto learner = Learner(cfg, "ppo", {}, out);
+    auto workers = Workers(cfg);
+    ExpectExit(*learner, 0, 90s, "learner");
+    for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+    hashes.push_back(WeightsHash(out + "/latest.ckpt"));
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_NE(hashes[0], hashes[2]);
+  // The in-process driver on the same config and seed.
+  Process inprocess({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config",
+                     dir_ + "/config_7.pbtxt", "--algo", "ppo", "--out", dir_ + "/inprocess"},
+                    dir_ + "/inprocess.log");
+  ExpectExit(inprocess, 0, 60s, "in-process learner");
+  EXPECT_EQ(WeightsHash(dir_ + "/inprocess/latest.ckpt"), hashes[0]);
+}
+
+// (e) A worker whose config differs from the learner's refuses to start, naming the difference.
+TEST_F(Integration, MismatchingWorkerConfigIsRefused) {
+  const std::string cfg = Config("episodes: 400");
+  const std::string other = Config("episodes: 400", "num_sds: 50", "other.pbtxt");
+  auto learner = Learner(cfg, "ppo");
+  auto worker = Worker(0, 0, other);
+  const auto rc = worker->Wait(30s);
+  ASSERT_TRUE(rc.has_value()) << worker->Log();
+  EXPECT_EQ(*rc, 3) << worker->Log();
+  EXPECT_NE(worker->Log().find("scenario.num_sds"), std::string::npos) << worker->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 20s, "learner");
+}
+
+// (f) A test publisher plays the workers' part and mixes malformed Trajectory samples with good
+// ones: the learner never crashes, drops and counts every bad one, and learns from the good.
+TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
+  const std::string cfg_path = Config("episodes: 12");
+  const config::RunConfig cfg = config::LoadConfigFile(cfg_path);
+  const sim::SimParams p = config::ToSimParams(cfg);
+  const sim::Layout layout = sim::Layout::Generate(p);
+  auto learner = Learner(cfg_path, "ppo");
+
+  transport::RunSession session(run_, domain_);
+  transport::Reader<uavmec_PolicyWeights> weights_reader(session.subscriber());
+  transport::Writer<uavmec_Trajectory> writer(session.publisher());
+  ASSERT_TRUE(writer.WaitForMatch(DDS_SECS(30))) << learner->Log();
+  std::vector<rl::Actor> actors;
+  for (int u = 0; u < 4; ++u) actors.emplace_back(p.ObsDim(), p.AllocDim(), 32, 2);
+  std::vector<std::int64_t> have(4, -1);
+  std::map<std::string, int> sent_bad;
+  // One fragment_seq sequence per (group, uav) key, over every message sent under that key, as a
+  // real sender numbers them.
+  std::map<std::pair<int, int>, std::uint32_t> next_seq;
+  // Writes t (spoilt at the DDS level by `spoil`, if given) and returns its fragment_seq; with
+  // `again` it re-sends that seq: a duplicate.
+  auto write = [&](const rl::Trajectory& t,
+                   const std::function<void(uavmec_Trajectory*)>& spoil = nullptr,
+                   std::optional<std::uint32_t> again = std::nullopt) {
+    transport::TrajectoryScratch keep;
+    uavmec_Trajectory s;
+    std::memset(&s, 0, sizeof s);
+    transport::BindTrajectory(t, run_, &keep, &s);
+    s.fragment_seq = again ? *again : next_seq[{t.group, t.uav}]++;
+    if (spoil) spoil(&s);
+    writer.Write(s);
+    return s.fragment_seq;
+  };
+  for (std::int64_t v = 0; v < 3; ++v) {
+    // The weights of version v for every UAV.
+    ASSERT_TRUE(WaitFor(
+        [&] {
+          weights_reader.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
+            if (!info.valid_data || w.uav >= 4 || w.version < v) return;
+            actors[w.uav].ImportWeights(transport::ToWeights(w));
+            have[w.uav] = w.version;
+          });
+          return std::all_of(have.begin(), have.end(), [&](std::int64_t h) { return h >= v; });
+        },
+        30s))
+        << learner->Log();
+    // One good batch per UAV, played as a worker would.
+    sim::World world(p, layout, 4);
+    const std::int64_t first = rl::BatchFirstEpisode(v, 1, 0, 0, 4);
+    world.Reset(cfg.run().seed(), first);
+    std::vector<rl::TrajectoryRecorder> rec;
+    std::vector<Rng> rng;
+    for (int u = 0; u < 4; ++u) {
+      rec.emplace_back(u, 4, p.slots, p.ObsDim(), p.AllocDim());
+      rec.back().Begin(0, first, v, 0);
+      rng.emplace_back(rl::SamplingSeed(cfg.run().seed(), first, u));
+    }
+    while (!world.Done()) {
+      const int slot = world.sub(0).slot();
+      world.Observe();
+      for (int u = 0; u < 4; ++u) {
+        actors[u].Act(world.obs(u), 4, &rng[u], world.a1(u), world.a2(u), rec[u].logp_flight(slot),
+                      rec[u].logp_alloc(slot));
+        rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
+      }
+      world.Step();
+      for (int u = 0; u < 4; ++u) rec[u].RecordOutcome(slot, world.reward(u), world.terms(u));
+    }
+    for (int u = 0; u < 4; ++u) rec[u].Finish(world.sub(u));
+    const rl::Trajectory& good = rec[0].trajectory();
+
+    // The bad ones first, each from a sender slot of its own so no good fragment_seq is spent.
+    // Inconsistent lengths cannot even be bound from an rl::Trajectory: spoil the DDS sample.
+    write(good, [](uavmec_Trajectory* t) { t->obs_dim -= 1; }), ++sent_bad["dims"];
+    std::vector<float> longer(good.obs);
+    longer.resize(longer.size() + 5, 0.0f);  // longer than steps x obs_dim, within the IDL bound
+    write(good,
+          [&](uavmec_Trajectory* t) {
+            t->obs._buffer = longer.data();
+            t->obs._length = t->obs._maximum = static_cast<std::uint32_t>(longer.size());
+          }),
+        ++sent_bad["dims"];
+    write(good, [](uavmec_Trajectory* t) { t->steps += 1; }), ++sent_bad["dims"];
+    rl::Trajectory nan_obs = good;
+    nan_obs.obs[17] = std::nanf("");
+    write(nan_obs), ++sent_bad["non_finite"];
+    rl::Trajectory inf_reward = good;
+    inf_reward.reward[3] = INFINITY;
+    write(inf_reward), ++sent_bad["non_finite"];
+    rl::Trajectory bad_uav = good;
+    bad_uav.uav = 9;
+    write(bad_uav), ++sent_bad["range"];
+    rl::Trajectory bad_group = good;
+    bad_group.group = 5;
+    write(bad_group), ++sent_bad["group"];
+    rl::Trajectory future = good;
+    future.policy_version = v + 1000;
+    write(future), ++sent_bad["future"];
+    // The good ones, then each again: a duplicate fragment_seq of the same writer.
+    for (int u = 0; u < 4; ++u) {
+      const std::uint32_t seq = write(rec[u].trajectory());
+      write(rec[u].trajectory(), nullptr, seq), ++sent_bad["duplicate"];
+    }
+  }
+  ExpectExit(*learner, 0, 60s, "learner");
+  const auto s = Summary();
+  EXPECT_EQ(s["version"], 3) << s.dump();
+  EXPECT_EQ(s["accepted"], 12) << s.dump();
+  int dropped = 0;
+  for (const auto& [cause, n] : s["drops"].items()) dropped += n.get<int>();
+  int sent = 0;
+  for (const auto& [cause, n] : sent_bad) sent += n;
+  EXPECT_EQ(dropped, sent) << s.dump();
+  EXPECT_EQ(s["drops"].value("duplicate", 0), sent_bad["duplicate"]) << s.dump();
+  EXPECT_EQ(s["drops"].value("non_finite", 0), sent_bad["non_finite"]) << s.dump();
+  EXPECT_EQ(s["drops"].value("future", 0), sent_bad["future"]) << s.dump();
+  EXPECT_EQ(s["drops"].value("dims", 0), sent_bad["dims"]) << s.dump();
+  EXPECT_EQ(s["fragment_gaps"], 0) << s.dump();
+}
+
+}  // namespace
+}  // namespace uavmec
