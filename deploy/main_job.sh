@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
-# The main job on an already built tree: evaluates the Expert and the Random policy on the paper
-# scenario and writes the reports and trajectory plots into the run folder.
+# The main job on an already built tree: a local DPPOIL training run on the paper scenario over the
+# loopback DDS profile (deploy/run_local.sh: learner, expert generator and 4 rollout workers as
+# separate processes), then the Random and Expert baselines on the same evaluation tasks for
+# comparison. Arguments go to run_local.sh (e.g. --episodes 60000 for the paper's budget).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-out=${1:-$here/runs/eval}
-bin=$here/build/bin
-mkdir -p "$out"
+out=$here/runs/main-$(date +%Y%m%d-%H%M%S)
+"$here/deploy/run_local.sh" --out "$out" "$@"
+echo
 for policy in expert random; do
-  "$bin/uavmec_eval" --policy "$policy" --config "$here/deploy/configs/paper.pbtxt" --episodes 20 \
-    --out "$out/report_$policy.json" --plot "$out/trajectories_$policy.svg"
-  echo
+  "$here/build/bin/uavmec_eval" --policy "$policy" --config "$here/deploy/configs/paper.pbtxt" \
+    --episodes 20 --out "$out/report_$policy.json" --plot "$out/trajectories_$policy.svg" | tail -n 9 |
+    awk -v p="$policy" 'NR == 1 {print "baseline " p ":"} {print}' | grep -E 'baseline|offloads|extrinsic'
 done
-echo "reports and plots in $out"
+echo "run folder: $out"

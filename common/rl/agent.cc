@@ -271,49 +271,65 @@ void Agent::PpoEpochs(UpdateStats* stats) {
   perm_.resize(n_);
   std::iota(perm_.begin(), perm_.end(), 0);
   int steps = 0;
+  // Early stopping per policy (CleanRL's target_kl): a policy whose epoch-mean approx-KL passes
+  // 1.5 x target takes no more steps in this update; the other policy and the critic go on.
+  const double kl_limit = ppo.target_kl() > 0 ? 1.5 * ppo.target_kl() : INFINITY;
+  bool flight_on = true, alloc_on = true;
+  int flight_steps = 0, alloc_steps = 0;
+  const float min_log_std = static_cast<float>(config_.network().min_log_std());
   for (int epoch = 0; epoch < ppo.epochs(); ++epoch) {
     Shuffle(perm_, rng_);
+    double epoch_kl_flight = 0, epoch_kl_alloc = 0;
     for (int k = 0; k < parts; ++k, ++steps) {
       const auto [begin, end] = Chunk(n_, parts, k);
       const int m = end - begin;
       Gather(perm_, begin, m);
 
-      // Flight policy: clipped surrogate on its own ratio, minus c_ent H of the Gaussian.
-      nn::Mlp<float>& flight = actor_.flight();
-      Eigen::VectorXf& log_std = actor_.log_std();
-      const auto mean = flight.Forward(mb_obs_);
-      nn::DiagGaussian<float>::LogProb(mean, log_std, mb_a1_, &mb_logp_);
-      const SurrogateStats s1 =
-          ClippedSurrogate<float>(mb_logp_, mb_logp1_old_, mb_adv_, ppo.clip_epsilon(), &mb_w_);
-      nn::DiagGaussian<float>::LogProbGrad(mean, log_std, mb_a1_, mb_w_, &mb_dmean_, &dlog_std_);
-      dlog_std_.array() -= static_cast<float>(ppo.entropy_coef_flight());  // dH/dlog_std = 1
-      flight.ZeroGrad();
-      flight.Backward(mb_obs_, mb_dmean_);
-      stats->grad_norm_flight +=
-          nn::ClipGradNorm<float>({flight.grads(), SpanOf(dlog_std_)}, max_norm);
-      flight_adam_.Step(flight.params(), flight.grads());
-      log_std_adam_.Step(SpanOf(log_std), SpanOf(dlog_std_));
-      stats->policy_loss_flight += s1.loss;
-      stats->approx_kl_flight += s1.approx_kl;
-      stats->clip_fraction_flight += s1.clip_fraction;
+      if (flight_on) {
+        // Flight policy: clipped surrogate on its own ratio, minus c_ent H of the Gaussian.
+        nn::Mlp<float>& flight = actor_.flight();
+        Eigen::VectorXf& log_std = actor_.log_std();
+        const auto mean = flight.Forward(mb_obs_);
+        nn::DiagGaussian<float>::LogProb(mean, log_std, mb_a1_, &mb_logp_);
+        const SurrogateStats s1 =
+            ClippedSurrogate<float>(mb_logp_, mb_logp1_old_, mb_adv_, ppo.clip_epsilon(), &mb_w_);
+        nn::DiagGaussian<float>::LogProbGrad(mean, log_std, mb_a1_, mb_w_, &mb_dmean_, &dlog_std_);
+        dlog_std_.array() -= static_cast<float>(ppo.entropy_coef_flight());  // dH/dlog_std = 1
+        flight.ZeroGrad();
+        flight.Backward(mb_obs_, mb_dmean_);
+        stats->grad_norm_flight +=
+            nn::ClipGradNorm<float>({flight.grads(), SpanOf(dlog_std_)}, max_norm);
+        flight_adam_.Step(flight.params(), flight.grads());
+        log_std_adam_.Step(SpanOf(log_std), SpanOf(dlog_std_));
+        log_std = log_std.cwiseMax(min_log_std);
+        stats->policy_loss_flight += s1.loss;
+        stats->approx_kl_flight += s1.approx_kl;
+        stats->clip_fraction_flight += s1.clip_fraction;
+        epoch_kl_flight += s1.approx_kl / parts;
+        ++flight_steps;
+      }
 
-      // Allocation policy: the same on the Dirichlet.
-      nn::Mlp<float>& alloc = actor_.alloc();
-      const auto z = alloc.Forward(mb_obs_);
-      nn::Dirichlet<float>::LogProb(z, mb_a2_, &mb_logp_);
-      const SurrogateStats s2 =
-          ClippedSurrogate<float>(mb_logp_, mb_logp2_old_, mb_adv_, ppo.clip_epsilon(), &mb_w_);
-      nn::Dirichlet<float>::Entropy(z, &mb_ent_);
-      mb_went_.setConstant(m, static_cast<float>(-ppo.entropy_coef_alloc() / m));
-      nn::Dirichlet<float>::LogProbEntropyGrad(z, mb_a2_, mb_w_, mb_went_, &mb_dz_);
-      alloc.ZeroGrad();
-      alloc.Backward(mb_obs_, mb_dz_);
-      stats->grad_norm_alloc += nn::ClipGradNorm<float>({alloc.grads()}, max_norm);
-      alloc_adam_.Step(alloc.params(), alloc.grads());
-      stats->policy_loss_alloc += s2.loss;
-      stats->approx_kl_alloc += s2.approx_kl;
-      stats->clip_fraction_alloc += s2.clip_fraction;
-      stats->entropy_alloc += Mean(mb_ent_);
+      if (alloc_on) {
+        // Allocation policy: the same on the Dirichlet.
+        nn::Mlp<float>& alloc = actor_.alloc();
+        const auto z = alloc.Forward(mb_obs_);
+        nn::Dirichlet<float>::LogProb(z, mb_a2_, &mb_logp_);
+        const SurrogateStats s2 =
+            ClippedSurrogate<float>(mb_logp_, mb_logp2_old_, mb_adv_, ppo.clip_epsilon(), &mb_w_);
+        nn::Dirichlet<float>::Entropy(z, &mb_ent_);
+        mb_went_.setConstant(m, static_cast<float>(-ppo.entropy_coef_alloc() / m));
+        nn::Dirichlet<float>::LogProbEntropyGrad(z, mb_a2_, mb_w_, mb_went_, &mb_dz_);
+        alloc.ZeroGrad();
+        alloc.Backward(mb_obs_, mb_dz_);
+        stats->grad_norm_alloc += nn::ClipGradNorm<float>({alloc.grads()}, max_norm);
+        alloc_adam_.Step(alloc.params(), alloc.grads());
+        stats->policy_loss_alloc += s2.loss;
+        stats->approx_kl_alloc += s2.approx_kl;
+        stats->clip_fraction_alloc += s2.clip_fraction;
+        stats->entropy_alloc += Mean(mb_ent_);
+        epoch_kl_alloc += s2.approx_kl / parts;
+        ++alloc_steps;
+      }
 
       // Critic: MSE to the GAE returns.
       mb_logp_ = critic_.Forward(mb_obs_).row(0);
@@ -323,15 +339,21 @@ void Agent::PpoEpochs(UpdateStats* stats) {
       stats->grad_norm_critic += nn::ClipGradNorm<float>({critic_.grads()}, max_norm);
       critic_adam_.Step(critic_.params(), critic_.grads());
     }
+    if (epoch_kl_flight > kl_limit) flight_on = false;
+    if (epoch_kl_alloc > kl_limit) alloc_on = false;
   }
-  const double inv = 1.0 / std::max(steps, 1);
-  for (double* v :
-       {&stats->policy_loss_flight, &stats->approx_kl_flight, &stats->clip_fraction_flight,
-        &stats->grad_norm_flight, &stats->policy_loss_alloc, &stats->approx_kl_alloc,
-        &stats->clip_fraction_alloc, &stats->entropy_alloc, &stats->grad_norm_alloc,
-        &stats->value_loss, &stats->grad_norm_critic}) {
-    *v *= inv;
-  }
+  auto average = [](std::initializer_list<double*> values, int n) {
+    for (double* v : values) *v /= std::max(n, 1);
+  };
+  average({&stats->policy_loss_flight, &stats->approx_kl_flight, &stats->clip_fraction_flight,
+           &stats->grad_norm_flight},
+          flight_steps);
+  average({&stats->policy_loss_alloc, &stats->approx_kl_alloc, &stats->clip_fraction_alloc,
+           &stats->entropy_alloc, &stats->grad_norm_alloc},
+          alloc_steps);
+  average({&stats->value_loss, &stats->grad_norm_critic}, steps);
+  stats->flight_epochs = static_cast<double>(flight_steps) / parts;
+  stats->alloc_epochs = static_cast<double>(alloc_steps) / parts;
   stats->entropy_flight = nn::DiagGaussian<float>::Entropy(actor_.log_std());
 }
 

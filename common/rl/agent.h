@@ -26,6 +26,7 @@ struct UpdateStats {
   double approx_kl_flight = 0, approx_kl_alloc = 0;
   double clip_fraction_flight = 0, clip_fraction_alloc = 0;
   double explained_variance = 0;
+  double flight_epochs = 0, alloc_epochs = 0;  // epochs run before target-KL early stopping
   double grad_norm_flight = 0, grad_norm_alloc = 0, grad_norm_critic = 0;
   double disc_loss = 0, disc_accuracy = 0, disc_expert_d = 0, disc_agent_d = 0;
   int disc_steps_skipped = 0;
