@@ -256,16 +256,8 @@ class DdsLearner {
     if (stats.empty()) return;
     for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
     const auto now = std::chrono::steady_clock::now();
-    rl::RoundMetrics m;
-    m.update = core_.updates();
-    m.version = core_.min_version();
-    m.episodes = core_.episodes();
-    m.env_steps = core_.env_steps();
-    m.wall_s = std::chrono::duration<double>(now - start_).count();
-    m.episodes_per_s = (core_.episodes() - start_episodes_) / std::max(m.wall_s, 1e-9);
-    m.episode_means = core_.last_episode_means();
-    m.mean_stats = rl::AverageStats(stats);
-    for (const auto& [cause, n] : core_.drops()) m.drops += n;
+    const rl::RoundMetrics m = rl::MakeRoundMetrics(
+        core_, stats, std::chrono::duration<double>(now - start_).count(), start_episodes_);
     metrics_->Write(m);
     if (core_.updates() % cfg_.run().checkpoint_every_updates() == 0) {
       rl::WriteCheckpointFile(o_.out_dir + "/latest.ckpt", core_.ToCheckpoint());

@@ -89,16 +89,8 @@ int RunInProcess(const InProcessOptions& o) {
     for (int u = 0; u < params.num_uavs; ++u) actors[u].ImportWeights(core.Weights(u));
 
     const auto now = std::chrono::steady_clock::now();
-    rl::RoundMetrics m;
-    m.update = core.updates();
-    m.version = core.min_version();
-    m.episodes = core.episodes();
-    m.env_steps = core.env_steps();
-    m.wall_s = std::chrono::duration<double>(now - start).count();
-    m.episodes_per_s = (core.episodes() - start_episodes) / std::max(m.wall_s, 1e-9);
-    m.episode_means = core.last_episode_means();
-    m.mean_stats = rl::AverageStats(stats);
-    for (const auto& [cause, n] : core.drops()) m.drops += n;
+    const rl::RoundMetrics m = rl::MakeRoundMetrics(
+        core, stats, std::chrono::duration<double>(now - start).count(), start_episodes);
     metrics.Write(m);
     const bool done = core.episodes() >= total;
     if (core.updates() % cfg.run().checkpoint_every_updates() == 0 || done) {

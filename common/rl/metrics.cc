@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace uavmec::rl {
@@ -41,6 +42,21 @@ UpdateStats AverageStats(const std::vector<UpdateStats>& stats) {
     m.alpha = s.alpha;
     m.samples += s.samples;
   }
+  return m;
+}
+
+RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateStats>& stats,
+                              double wall_s, std::int64_t start_episodes) {
+  RoundMetrics m;
+  m.update = core.updates();
+  m.version = core.min_version();
+  m.episodes = core.episodes();
+  m.env_steps = core.env_steps();
+  m.wall_s = wall_s;
+  m.episodes_per_s = (core.episodes() - start_episodes) / std::max(wall_s, 1e-9);
+  m.episode_means = core.last_episode_means();
+  m.mean_stats = AverageStats(stats);
+  for (const auto& [cause, n] : core.drops()) m.drops += n;
   return m;
 }
 

@@ -21,6 +21,11 @@ struct RoundMetrics {
 // Averages the per-agent stats of one round.
 UpdateStats AverageStats(const std::vector<UpdateStats>& stats);
 
+// The row of the round `core` just finished: `stats` are its agents' update stats, wall_s the
+// training time so far, start_episodes the episodes already learned when the clock started.
+RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateStats>& stats,
+                              double wall_s, std::int64_t start_episodes);
+
 class MetricsWriter {
  public:
   // Creates (or, with append, continues) path; throws std::runtime_error naming it on failure.

@@ -6,8 +6,8 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
-#include <chrono>
 #include <cstdio>
+#include <ctime>
 
 #include "config/config.h"
 #include "rl/agent.h"
@@ -41,6 +41,12 @@ double ForwardFlop(const std::vector<int>& sizes) {
   double f = 0;
   for (std::size_t l = 0; l + 1 < sizes.size(); ++l) f += 2.0 * sizes[l] * sizes[l + 1];
   return f;
+}
+
+// Forward, weight gradients (one more forward's worth) and the deltas below every layer but the
+// first (no gradient is needed for the input).
+double ForwardBackwardFlop(const std::vector<int>& sizes) {
+  return 3.0 * ForwardFlop(sizes) - 2.0 * sizes[0] * sizes[1];
 }
 
 void ReportFlops(benchmark::State& state, double flop_per_item, double items) {
@@ -79,6 +85,9 @@ struct UpdateFixture {
   std::unique_ptr<rl::ExpertBuffer> expert;
 
   UpdateFixture() {
+    // Every epoch runs, so the FLOP count below is the work done (the same batch again and again
+    // would trip target-KL early stopping).
+    cfg.mutable_ppo()->set_target_kl(0);
     rl::LearnerCore core(cfg, rl::Algo::kPpo, 1);
     const sim::Layout layout = sim::Layout::Generate(p);
     sim::World world(p, layout, 16);
@@ -121,18 +130,19 @@ void BM_Update(benchmark::State& state) {
     auto stats = agent.Update(batch, dppoil ? f.expert.get() : nullptr, dppoil ? 1.0 : 0.0);
     benchmark::DoNotOptimize(stats);
   }
-  // FLOP per sample: 10 epochs x forward + backward (~3 forwards) of flight, alloc and critic,
-  // the value pre-pass, and for DPPOIL the discriminator: expert + agent pairs (3 forwards each),
-  // the gradient penalty (~5 forwards) and the reward pass.
+  // FLOP per sample: 10 epochs of forward + backward of flight, alloc and critic, the value
+  // pre-pass, and for DPPOIL the discriminator: expert + agent pairs forward + backward, the
+  // gradient penalty (input gradient and double backprop, ~5 forwards) and the reward pass.
   const auto& c = f.cfg.network();
-  const double flight = ForwardFlop(rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 2));
-  const double alloc =
-      ForwardFlop(rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), f.p.AllocDim()));
-  const double critic = ForwardFlop(rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 1));
-  const double disc =
-      ForwardFlop(rl::LayerSizes(f.p.ObsDim() + 2 + f.p.AllocDim(), c.hidden(), c.layers(), 1));
-  const double per_sample = f.cfg.ppo().epochs() * 3.0 * (flight + alloc + critic) + critic +
-                            (dppoil ? 12.0 * disc : 0.0);
+  const auto flight = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 2);
+  const auto alloc = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), f.p.AllocDim());
+  const auto critic = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 1);
+  const auto disc = rl::LayerSizes(f.p.ObsDim() + 2 + f.p.AllocDim(), c.hidden(), c.layers(), 1);
+  const double per_sample =
+      f.cfg.ppo().epochs() *
+          (ForwardBackwardFlop(flight) + ForwardBackwardFlop(alloc) + ForwardBackwardFlop(critic)) +
+      ForwardFlop(critic) +
+      (dppoil ? 2.0 * ForwardBackwardFlop(disc) + 6.0 * ForwardFlop(disc) : 0.0);
   state.SetItemsProcessed(state.iterations() * n);
   state.counters["MFLOP_per_sample"] = per_sample * 1e-6;
   ReportFlops(state, per_sample, static_cast<double>(state.iterations()) * n);
