@@ -203,7 +203,7 @@ TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
   const checkpoint::Checkpoint end = rl::ReadCheckpointFile(out + "/latest.ckpt");
   EXPECT_EQ(end.version(), 20);
   // Had the optimiser or the normaliser restarted, these would count only the resumed updates.
-  EXPECT_EQ(end.agents(1).networks(0).adam().step(), 20 * 10 * 4);
+  EXPECT_EQ(end.agents(1).networks(2).adam().step(), 20 * 10 * 4);
   EXPECT_DOUBLE_EQ(end.agents(1).obs_stats().count(), 20 * 4 * 10);
   EXPECT_EQ(end.counters().episodes(), 80);
   EXPECT_EQ(MetricsRows(), 20);  // the resumed learner appended to the same metrics.csv
@@ -265,7 +265,9 @@ TEST_F(Integration, MismatchingWorkerConfigIsRefused) {
 // (f) A test publisher plays the workers' part and mixes malformed Trajectory samples with good
 // ones: the learner never crashes, drops and counts every bad one, and learns from the good.
 TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
-  const std::string cfg_path = Config("episodes: 12");
+  // A budget of 4 versions of which the publisher plays 3, so the learner is still listening when
+  // the last message arrives; it is stopped by SIGTERM once its status has counted everything.
+  const std::string cfg_path = Config("episodes: 16");
   const config::RunConfig cfg = config::LoadConfigFile(cfg_path);
   const sim::SimParams p = config::ToSimParams(cfg);
   const sim::Layout layout = sim::Layout::Generate(p);
@@ -367,14 +369,29 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
       write(rec[u].trajectory(), nullptr, seq), ++sent_bad["duplicate"];
     }
   }
-  ExpectExit(*learner, 0, 60s, "learner");
+  transport::Reader<uavmec_LearnerStatus> status_reader(session.subscriber());
+  int sent = 0;
+  for (const auto& [cause, n] : sent_bad) sent += n;
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        bool all = false;
+        status_reader.Take([&](const uavmec_LearnerStatus& st, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          const int counted = st.dropped_dims + st.dropped_non_finite + st.dropped_range +
+                              st.dropped_future + st.dropped_duplicate;
+          all = all || (st.version == 3 && counted == sent);
+        });
+        return all;
+      },
+      30s))
+      << learner->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 30s, "learner");
   const auto s = Summary();
   EXPECT_EQ(s["version"], 3) << s.dump();
   EXPECT_EQ(s["accepted"], 12) << s.dump();
   int dropped = 0;
   for (const auto& [cause, n] : s["drops"].items()) dropped += n.get<int>();
-  int sent = 0;
-  for (const auto& [cause, n] : sent_bad) sent += n;
   EXPECT_EQ(dropped, sent) << s.dump();
   EXPECT_EQ(s["drops"].value("duplicate", 0), sent_bad["duplicate"]) << s.dump();
   EXPECT_EQ(s["drops"].value("non_finite", 0), sent_bad["non_finite"]) << s.dump();
