@@ -158,6 +158,17 @@ double LearnerCore::CurrentAlpha() const {
 
 std::vector<UpdateStats> LearnerCore::UpdateReady() {
   const int per_agent = groups_ * (share_ ? num_uavs_ : 1);  // trajectories of replicas_ episodes
+  // Async workers can outpace the learner: data that aged past max_policy_lag while it waited
+  // is dropped (and counted) here too, not only on arrival.
+  for (std::size_t a = 0; a < agents_.size(); ++a) {
+    auto& p = pending_[a];
+    const std::int64_t current = agents_[a]->version();
+    const auto stale = std::remove_if(p.begin(), p.end(), [&](const Trajectory& t) {
+      return current - t.policy_version > config_.ppo().max_policy_lag();
+    });
+    if (stale != p.end()) drops_["stale"] += p.end() - stale;
+    p.erase(stale, p.end());
+  }
   std::vector<int> ready;
   for (int a = 0; a < static_cast<int>(agents_.size()); ++a) {
     if (static_cast<int>(pending_[a].size()) >= per_agent) ready.push_back(a);
