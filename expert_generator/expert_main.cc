@@ -167,11 +167,11 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(1, 64));
   app.add_option("--max-samples", o.max_samples,
                  "Stop after this many samples per UAV (0: when the learner is full)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, 1000000000))
       ->capture_default_str();
   app.add_option("--learner-timeout", o.learner_timeout_s,
                  "Seconds without the learner before exiting with 4")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
   try {
     app.parse(argc, argv);

@@ -32,12 +32,12 @@ int Run(int argc, char** argv) {
   app.add_option("--config", config_path,
                  "Run config (protobuf text format); defaults to MODEL.md's");
   app.add_option("--episodes", episodes, "Episodes to evaluate")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 1000000000))
       ->capture_default_str();
   app.add_option("--seed", seed, "Task seed: episode e sees the same tasks under every policy")
       ->capture_default_str();
   app.add_option("--replicas", replicas, "Episodes stepped together (does not change results)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 1000000000))
       ->capture_default_str();
   app.add_option("--out", out_path, "Write the JSON report here");
   app.add_option("--trace", trace_path, "Write the JSON-lines trace of every slot here");

@@ -27,7 +27,7 @@ int Run(int argc, char** argv) {
   app.add_option("--config", config_path,
                  "Run config (protobuf text format); defaults to MODEL.md's");
   app.add_option("--episodes", episodes, "Training episodes (overrides run.episodes)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000000));
   app.add_option("--seed", seed, "Run seed (overrides run.seed)");
   app.add_option("--replicas", replicas, "Episodes per batch E (overrides run.replicas)")
       ->check(CLI::Range(1, 64));

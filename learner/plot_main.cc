@@ -62,7 +62,7 @@ int Run(int argc, char** argv) {
   app.add_option("--out", out, "SVG to write")->capture_default_str();
   app.add_option("--title", title, "Figure title")->capture_default_str();
   app.add_option("--smooth", smooth, "Moving-average window in updates")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   try {
     app.parse(argc, argv);

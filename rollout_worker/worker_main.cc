@@ -14,10 +14,10 @@ int Run(int argc, char** argv) {
   std::uint64_t seed = 0;
   app.add_option("--uav", o.uav, "UAV index of this worker")
       ->required()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1000000000));
   app.add_option("--group", o.group, "World (worker group) of this worker")
       ->required()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1000000000));
   app.add_option("--replicas", o.replicas, "Episodes per batch E (overrides run.replicas)")
       ->check(CLI::Range(1, 64));
   app.add_option("--config", o.config_path, "Run config (protobuf text format), as the learner's")
@@ -28,11 +28,11 @@ int Run(int argc, char** argv) {
   app.add_option("--seed", seed, "Run seed (overrides run.seed)");
   app.add_option("--max-batches", o.max_batches,
                  "Exit after this many batches (0: until the learner says finished)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, 1000000000))
       ->capture_default_str();
   app.add_option("--learner-timeout", o.learner_timeout_s,
                  "Seconds without the learner (RunInfo, weights, status) before exiting with 4")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
   app.add_flag("--quiet", o.quiet, "No per-batch lines");
   try {
