@@ -27,9 +27,11 @@ install_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
-build() {  # build DIR BUILD_TYPE
-  cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE="$2" >/dev/null
-  cmake --build "$1" -j "$jobs"
+build() {  # build DIR BUILD_TYPE [cmake options]
+  local dir=$1 type=$2
+  shift 2
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE="$type" "$@" >/dev/null
+  cmake --build "$dir" -j "$jobs"
 }
 
 cmd=${1:-}
@@ -49,7 +51,7 @@ case "$cmd" in
     build build Release
     (cd build && ctest --output-on-failure -j "$jobs" --timeout 600)
     # The sanitizer pass skips the slow learning test: it learns the same thing, 10x slower.
-    build build-sanitize Sanitize
+    build build-sanitize Sanitize -DUAVMEC_BUILD_BENCHMARKS=OFF
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --output-on-failure -j "$jobs" --timeout 900 -LE slow)
     ;;
