@@ -221,7 +221,11 @@ class DdsLearner {
       if (std::strncmp(s.run_id, cfg_.run().name().c_str(), sizeof s.run_id) != 0) {
         return Drop("run", sender, "run id '" + std::string(s.run_id) + "'");
       }
-      // Sequence first, on every message of the sender, so a gap means a message that never
+      // The key must name a real sender before it gets bookkeeping of its own.
+      if (s.uav >= dims_.num_uavs || s.group >= static_cast<std::uint32_t>(cfg_.run().groups())) {
+        return Drop("range", sender, "no such sender (uav or group out of range)");
+      }
+      // Sequence next, on every message of the sender, so a gap means a message that never
       // arrived, not one that arrived malformed.
       SenderState& st = senders_[{s.group, s.uav}];
       if (st.writer != info.publication_handle) st = SenderState{info.publication_handle, -1};

@@ -237,6 +237,7 @@ class Worker {
         watch_(session),
         process_id_(ProcessId("worker")) {
     const int n = params_.num_uavs;
+    have_.assign(n, 0);
     all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);
     own_pos_.resize(2 * replicas_);
     obs_.resize(static_cast<size_t>(params_.ObsDim()) * replicas_);
@@ -363,10 +364,14 @@ class Worker {
       stash_.reset();
     });
     if (accept_any && !imported && stash_) {
-      actor_.ImportWeights(*stash_);
-      version_ = stash_->version;
+      try {
+        actor_.ImportWeights(*stash_);
+        version_ = stash_->version;
+        imported = true;
+      } catch (const std::invalid_argument& e) {
+        LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
+      }
       stash_.reset();
-      imported = true;
     }
     return imported;
   }
@@ -501,7 +506,8 @@ class Worker {
     needed_slot_ = slot;
     const int n = params_.num_uavs;
     const SlotKey want{episode_, slot};
-    std::vector<bool> have(n, false);
+    std::vector<char>& have = have_;  // sized once: no allocation per slot
+    std::fill(have.begin(), have.end(), 0);
     have[o_.uav] = true;
     int missing = n - 1;
     // What arrived for earlier slots (late or repeated) must not pass for a newer state below.
@@ -541,7 +547,10 @@ class Worker {
         WriteState(slot);
         next_publish = NowNs() + kRepublishNs;
       }
-      state_reader_.WaitForData(std::min<dds_duration_t>(kWaitSlice, deadline - NowNs()));
+      // Clamped at 0: time has passed since the deadline check, and Cyclone refuses a negative
+      // timeout (BAD_PARAMETER), which would end the worker on exactly the dead-peer path.
+      state_reader_.WaitForData(
+          std::max<dds_duration_t>(0, std::min<dds_duration_t>(kWaitSlice, deadline - NowNs())));
     }
     for (int u = 0; u < n; ++u) {
       if (have[u]) continue;
@@ -640,6 +649,7 @@ class Worker {
   int64_t version_ = 0;
   bool have_weights_ = false;
   int64_t played_version_ = -1;
+  std::vector<char> have_;                 // Gather's "heard from peer u this slot"
   std::optional<rl::ActorWeights> stash_;  // the newest weights not newer than those in use
   int batch_incarnation_ = 0;  // LearnerWatch::incarnations() when the last batch started
   uint64_t fragment_seq_ = 0;

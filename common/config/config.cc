@@ -179,9 +179,9 @@ void ValidateConfig(const RunConfig& c) {
     throw ConfigError(Fail("ppo.minibatches", "must not exceed run.replicas x scenario.slots",
                            c.ppo().minibatches()));
   }
-  if (c.gail().reward_clip() >= 0 && c.gail().reward_form() == REWARD_LOG_D) {
-    throw ConfigError(
-        Fail("gail.reward_clip", "must be < 0 for the log D reward", c.gail().reward_clip()));
+  // log D is clipped below at reward_clip, -log(1 - D) above at -reward_clip: negative either way.
+  if (c.gail().reward_clip() >= 0) {
+    throw ConfigError(Fail("gail.reward_clip", "must be < 0", c.gail().reward_clip()));
   }
 }
 

@@ -220,7 +220,8 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
   // A world episode is N UAV-episodes.
   const double world_episodes = static_cast<double>(consumed_episodes) / num_uavs_;
   for (int f = 0; f < kNumEpisodeFields; ++f) last_episode_means_[f] = sums[f] / world_episodes;
-  episodes_ += static_cast<std::int64_t>(world_episodes);
+  uav_episodes_ += consumed_episodes;
+  episodes_ = uav_episodes_ / num_uavs_;
   ++updates_;
   return stats;
 }
@@ -338,6 +339,7 @@ void LearnerCore::Restore(const checkpoint::Checkpoint& c) {
   }
   LoadRng(c.rng_state(), &rng_, "learner");
   episodes_ = c.counters().episodes();
+  uav_episodes_ = episodes_ * num_uavs_;
   env_steps_ = c.counters().env_steps();
   updates_ = c.counters().updates();
   drops_.clear();

@@ -86,7 +86,9 @@ class LearnerCore {
   std::vector<std::unique_ptr<Agent>> agents_;
   std::vector<std::unique_ptr<ExpertBuffer>> expert_;
   std::vector<std::vector<Trajectory>> pending_;  // per agent
-  std::int64_t episodes_ = 0, env_steps_ = 0, updates_ = 0;
+  // World episodes are UAV-episodes / N, counted in UAV-episodes so that agents updating in
+  // different calls (async) never lose a fraction.
+  std::int64_t uav_episodes_ = 0, episodes_ = 0, env_steps_ = 0, updates_ = 0;
   std::map<std::string, std::int64_t> drops_;
   std::vector<double> last_episode_means_;
   Rng rng_;

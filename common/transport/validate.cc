@@ -67,6 +67,10 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info) {
   return c;
 }
 
+// float32 simplex points renormalised in double sum to 1 within a few ulps; 1e-3 leaves room for
+// any sender's rounding while still refusing what is not an allocation.
+constexpr double kSimplexTolerance = 1e-3;
+
 SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims) {
   SampleCheck c;
   c.Below("uav", t.uav, dims.num_uavs)
@@ -103,6 +107,7 @@ SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims) {
       .Finite("t_total", t.t_total)
       .Finite("e_move", t.e_move)
       .Finite("e_comp", t.e_comp)
+      .Simplex("a2", t.a2, t.alloc_dim, kSimplexTolerance)
       .Flags("done", t.done);
   return c;
 }
@@ -164,7 +169,9 @@ SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dim
       .Length("a2", e.a2, count * e.alloc_dim)
       .Finite("obs", e.obs)
       .Finite("a1", e.a1)
-      .Finite("a2", e.a2);
+      .Finite("a2", e.a2)
+      .Within("a1", e.a1, -1.0, 1.0)
+      .Simplex("a2", e.a2, e.alloc_dim, kSimplexTolerance);
   return c;
 }
 

@@ -80,6 +80,42 @@ class SampleCheck {
   }
 
   // kRange if any element is outside {0, 1} (flag sequences such as done).
+  // Each consecutive group of `width` elements is a point strictly inside the simplex: every
+  // component > 0 and the sum within `tolerance` of 1 (a Dirichlet sample; a zero component
+  // would make its log-prob -inf and poison the update).
+  template <typename Seq>
+  SampleCheck& Simplex(std::string_view field, const Seq& seq, uint64_t width, double tolerance) {
+    if (!ok() || width == 0) return *this;
+    const auto view = View(seq);
+    for (size_t i = 0; i + width <= view.size; i += width) {
+      double sum = 0;
+      for (size_t k = 0; k < width; ++k) {
+        if (!(view[i + k] > 0)) {
+          return Fail(RejectCause::kRange, field, "element " + std::to_string(i + k) + " not > 0");
+        }
+        sum += view[i + k];
+      }
+      if (std::abs(sum - 1.0) > tolerance) {
+        return Fail(RejectCause::kRange, field,
+                    "point " + std::to_string(i / width) + " sums to " + std::to_string(sum));
+      }
+    }
+    return *this;
+  }
+  // Every element in [lo, hi].
+  template <typename Seq>
+  SampleCheck& Within(std::string_view field, const Seq& seq, double lo, double hi) {
+    if (!ok()) return *this;
+    const auto view = View(seq);
+    for (size_t i = 0; i < view.size; ++i) {
+      if (!(view[i] >= lo && view[i] <= hi)) {
+        return Fail(RejectCause::kRange, field,
+                    "element " + std::to_string(i) + " outside [" + std::to_string(lo) + ", " +
+                        std::to_string(hi) + "]");
+      }
+    }
+    return *this;
+  }
   template <typename Seq>
   SampleCheck& Flags(std::string_view field, const Seq& seq) {
     if (!ok()) return *this;

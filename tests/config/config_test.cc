@@ -57,6 +57,14 @@ TEST(Config, NonPositiveValuesAreNamed) {
   EXPECT_NE(ErrorOf("physics { noise_w: nan }").find("physics.noise_w"), std::string::npos);
 }
 
+TEST(Config, IntrinsicRewardClipMustBeNegativeForEitherForm) {
+  EXPECT_NE(ErrorOf("gail { reward_clip: 0 }").find("gail.reward_clip must be < 0"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("gail { reward_form: REWARD_NEG_LOG_ONE_MINUS_D reward_clip: 5 }")
+                .find("gail.reward_clip"),
+            std::string::npos);
+}
+
 TEST(Config, IntervalWithMinAboveMaxIsNamed) {
   const std::string e = ErrorOf("scenario { task_bits_min: 6e6 task_bits_max: 5e6 }");
   EXPECT_NE(e.find("scenario.task_bits_min"), std::string::npos) << e;

@@ -39,7 +39,7 @@ rl::Trajectory MakeTrajectory(const RunDims& d) {
   const size_t n = t.num_steps();
   t.obs = Ramp(n * t.obs_dim, 1);
   t.a1 = Ramp(n * t.flight_dim, -1);
-  t.a2 = Ramp(n * t.alloc_dim, 0.125f);
+  t.a2.assign(n * t.alloc_dim, 1.0f / t.alloc_dim);  // simplex points, as CheckTrajectory wants
   t.logp_flight = Ramp(n, -3);
   t.logp_alloc = Ramp(n, -2);
   t.reward = Ramp(n, 10);
@@ -179,8 +179,8 @@ TEST(ConvertTest, ExpertSamplesRoundTripAndBound) {
   e.obs_dim = static_cast<int>(dims.obs_dim);
   e.alloc_dim = static_cast<int>(dims.alloc_dim);
   e.obs = Ramp(6 * e.obs_dim, 2);
-  e.a1 = Ramp(6 * e.flight_dim, -1);
-  e.a2 = Ramp(6 * e.alloc_dim, 0);
+  e.a1.assign(6 * e.flight_dim, 0.25f);  // the expert acts inside [-1, 1]
+  e.a2.assign(6 * e.alloc_dim, 1.0f / e.alloc_dim);
   uavmec_ExpertSamples s;
   BindExpertSamples(e, 5, &s);
   EXPECT_EQ(s.seq, 5u);

@@ -42,7 +42,7 @@ struct TrajectoryData {
     const size_t steps = dims.steps();
     obs = Ramp(steps * dims.obs_dim, 1);
     a1 = Ramp(steps * dims.flight_dim, -1);
-    a2 = Ramp(steps * dims.alloc_dim, 0.125f);
+    a2.assign(steps * dims.alloc_dim, 1.0f / dims.alloc_dim);  // a point of the simplex
     logp_flight = Ramp(steps, -3);
     logp_alloc = Ramp(steps, -2);
     reward = Ramp(steps, 10);

@@ -138,8 +138,8 @@ TEST_F(TransportTest, PolicyWeightsRoundTrip) {
 TEST_F(TransportTest, ExpertSamplesRoundTrip) {
   const RunDims dims = SmallDims();
   const std::vector<float> obs = testing::Ramp(6 * dims.obs_dim, 2);
-  const std::vector<float> a1 = testing::Ramp(6 * dims.flight_dim, -1);
-  const std::vector<float> a2 = testing::Ramp(6 * dims.alloc_dim, 0);
+  const std::vector<float> a1(6 * dims.flight_dim, 0.25f);  // the expert acts inside [-1, 1]
+  const std::vector<float> a2(6 * dims.alloc_dim, 1.0f / dims.alloc_dim);
   uavmec_ExpertSamples sent{};
   sent.uav = 0;
   sent.seq = 3;

@@ -41,6 +41,22 @@ TEST(ValidateTest, TrajectoryNaNIsNonFinite) {
   EXPECT_EQ(CheckTrajectory(inf.sample, SmallDims()).cause(), RejectCause::kNonFinite);
 }
 
+TEST(ValidateTest, TrajectoryAllocationsMustLieInsideTheSimplex) {
+  // A zero component makes the Dirichlet log-prob -inf; a point that does not sum to 1 is no
+  // allocation. Both are finite, so only this check stops them.
+  TrajectoryData zero(SmallDims());
+  zero.a2[0] = 0.0f;
+  zero.a2[1] += 1.0f / SmallDims().alloc_dim;
+  SampleCheck c = CheckTrajectory(zero.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "a2: element 0 not > 0")) << c.message();
+  TrajectoryData off(SmallDims());
+  off.a2[SmallDims().alloc_dim] = 0.9f;  // the second point sums to far more than 1
+  c = CheckTrajectory(off.sample, SmallDims());
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "a2: point 1 sums to")) << c.message();
+}
+
 TEST(ValidateTest, TrajectoryShortSequenceIsDims) {
   TrajectoryData data(SmallDims());
   data.sample.a2._length -= 1;
@@ -154,7 +170,8 @@ TEST(ValidateTest, UavStateChecks) {
 
 TEST(ValidateTest, ExpertSamplesChecks) {
   const RunDims dims = SmallDims();
-  std::vector<float> obs(2 * dims.obs_dim, 0.5f), a1(2 * dims.flight_dim), a2(2 * dims.alloc_dim);
+  std::vector<float> obs(2 * dims.obs_dim, 0.5f), a1(2 * dims.flight_dim),
+      a2(2 * dims.alloc_dim, 1.0f / dims.alloc_dim);
   uavmec_ExpertSamples e{};
   e.count = 2;
   e.obs_dim = dims.obs_dim;
@@ -164,6 +181,13 @@ TEST(ValidateTest, ExpertSamplesChecks) {
   BindSequence(&e.a1, a1, uavmec_kMaxFlightFloats, "a1");
   BindSequence(&e.a2, a2, uavmec_kMaxAllocFloats, "a2");
   EXPECT_TRUE(CheckExpertSamples(e, dims).ok()) << CheckExpertSamples(e, dims).message();
+  a1[1] = 1.5f;  // the expert acts inside [-1, 1]
+  EXPECT_TRUE(Mentions(CheckExpertSamples(e, dims), "a1: element 1 outside"))
+      << CheckExpertSamples(e, dims).message();
+  a1[1] = 0.0f;
+  a2[0] = 0.0f;  // off the open simplex
+  EXPECT_EQ(CheckExpertSamples(e, dims).cause(), RejectCause::kRange);
+  a2[0] = 1.0f / dims.alloc_dim;
   e.count = 3;
   EXPECT_TRUE(Mentions(CheckExpertSamples(e, dims), "obs: length 10, expected 15"));
   e.count = 0;
