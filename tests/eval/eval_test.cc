@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "eval/evaluator.h"
 #include "eval/plot.h"
@@ -237,7 +237,8 @@ TEST_F(TraceTest, ReportAndPlotAreWritten) {
   double sum = 0;
   for (const auto& u : report["per_uav"]) sum += u["offloads"]["mean"].get<double>();
   EXPECT_NEAR(sum, report["total"]["offloads"]["mean"].get<double>(), 1e-9);
-  const std::string svg = ::testing::TempDir() + "/uavmec_plot_" + std::to_string(getpid()) + ".svg";
+  const std::string svg =
+      ::testing::TempDir() + "/uavmec_plot_" + std::to_string(getpid()) + ".svg";
   WriteTrajectoryPlot(svg, params_, sim::Layout::Generate(params_), result_, "test");
   std::ifstream in(svg);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
