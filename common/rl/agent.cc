@@ -313,10 +313,10 @@ void Agent::PpoEpochs(UpdateStats* stats) {
         // Allocation policy: the same on the Dirichlet.
         nn::Mlp<float>& alloc = actor_.alloc();
         const auto z = alloc.Forward(mb_obs_);
-        nn::Dirichlet<float>::LogProb(z, mb_a2_, &mb_logp_);
+        // Log-prob and entropy in one pass over the special functions (they dominate here).
+        nn::Dirichlet<float>::LogProbEntropy(z, mb_a2_, &mb_logp_, &mb_ent_);
         const SurrogateStats s2 =
             ClippedSurrogate<float>(mb_logp_, mb_logp2_old_, mb_adv_, ppo.clip_epsilon(), &mb_w_);
-        nn::Dirichlet<float>::Entropy(z, &mb_ent_);
         mb_went_.setConstant(m, static_cast<float>(-ppo.entropy_coef_alloc() / m));
         nn::Dirichlet<float>::LogProbEntropyGrad(z, mb_a2_, mb_w_, mb_went_, &mb_dz_);
         alloc.ZeroGrad();
