@@ -2,8 +2,6 @@
 // test its own run name (partition), so that parallel ctest runs and other DDS processes on the
 // host cannot cross-talk.
 #include <gtest/gtest.h>
-#include <ifaddrs.h>
-#include <net/if.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
@@ -520,38 +518,17 @@ TEST_F(TransportTest, CrossProcessLateJoinerAndLiveliness) {
   EXPECT_TRUE(WIFSIGNALED(status));
 }
 
-// A non-loopback interface that can multicast, or "" if the host has none.
-std::string MulticastInterface() {
-  std::string name;
-  ifaddrs* list = nullptr;
-  if (getifaddrs(&list) != 0) return name;
-  for (const ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
-    if (a->ifa_addr != nullptr && a->ifa_addr->sa_family == AF_INET && (a->ifa_flags & IFF_UP) &&
-        (a->ifa_flags & IFF_MULTICAST) && !(a->ifa_flags & IFF_LOOPBACK)) {
-      name = a->ifa_name;
-      break;
-    }
-  }
-  freeifaddrs(list);
-  return name;
-}
-
 TEST_F(TransportTest, LanProfileNeedsTheInterfaceVariable) {
   setenv("CYCLONEDDS_URI", ProfileUri("lan.xml").c_str(), 1);
   unsetenv("UAVMEC_DDS_INTERFACE");
   // ${UAVMEC_DDS_INTERFACE:?...}: unset is an error at participant creation, not a silent default.
   EXPECT_THROW(Participant participant(TestDomain()), DdsError);
 
-  const std::string interface = MulticastInterface();
-  if (interface.empty()) GTEST_SKIP() << "no multicast-capable interface on this host";
-  setenv("UAVMEC_DDS_INTERFACE", interface.c_str(), 1);
-  {
-    RunSession a(RunName(), TestDomain());
-    RunSession b(RunName(), TestDomain());
-    Writer<uavmec_WorkerStatus> writer(a.publisher());
-    Reader<uavmec_WorkerStatus> reader(b.subscriber());
-    EXPECT_TRUE(writer.WaitForMatch(kMatchTimeout)) << "on " << interface;
-  }
+  // With the variable set the profile loads. Only on lo: multicast discovery on a real interface
+  // would send packets off this machine, which tests here must never do (a two-host check needs
+  // network namespaces of the test's own).
+  setenv("UAVMEC_DDS_INTERFACE", "lo", 1);
+  EXPECT_NO_THROW(Participant participant(TestDomain()));
   unsetenv("UAVMEC_DDS_INTERFACE");
 }
 
