@@ -50,11 +50,8 @@ class DdsLearner {
         weights_writer_(session_.publisher()),
         status_writer_(session_.publisher()),
         trajectory_reader_(session_.subscriber()),
-        expert_reader_(session_.subscriber()) {
-    char host[64] = "host";
-    gethostname(host, sizeof host - 1);
-    process_id_ = "learner@" + std::string(host) + ":" + std::to_string(getpid());
-  }
+        expert_reader_(session_.subscriber()),
+        process_id_(transport::ProcessId("learner")) {}
 
   int Run() {
     std::filesystem::create_directories(o_.out_dir);

@@ -199,14 +199,6 @@ double LearnerWatch::SilentFor() const { return (NowNs() - last_heard_ns_) * 1e-
 
 void LearnerWatch::Rearm() { last_heard_ns_ = NowNs(); }
 
-std::string ProcessId(const char* role) {
-  char host[64] = "host";
-  gethostname(host, sizeof host - 1);
-  std::string id = std::string(role) + "@" + host + ":" + std::to_string(getpid());
-  if (id.size() > uavmec_kMaxNameLength) id.resize(uavmec_kMaxNameLength);
-  return id;
-}
-
 namespace {
 
 // One episode batch's slot position (episode id of replica 0, slot), ordered as played.
@@ -235,7 +227,7 @@ class Worker {
         trajectory_writer_(session.publisher()),
         status_writer_(session.publisher()),
         watch_(session),
-        process_id_(ProcessId("worker")) {
+        process_id_(transport::ProcessId("worker")) {
     const int n = params_.num_uavs;
     have_.assign(n, 0);
     all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);

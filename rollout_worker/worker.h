@@ -87,9 +87,6 @@ class LearnerWatch {
   int incarnations_ = 0;
 };
 
-// "worker@host:pid" style process ids, at most kMaxNameLength characters.
-std::string ProcessId(const char* role);
-
 struct WorkerOptions {
   int uav = 0;
   int group = 0;

@@ -1,11 +1,13 @@
 #include "transport/entity.h"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 
 #include "transport/check.h"
 #include "transport/qos.h"
+#include "uavmec.h"
 
 namespace uavmec::transport {
 
@@ -72,6 +74,14 @@ std::vector<dds_attach_t> WaitSet::Wait(dds_duration_t timeout) {
   // n counts all triggered conditions, possibly more than fit; only the first size() are filled.
   triggered.resize(std::min<size_t>(static_cast<size_t>(n), triggered.size()));
   return triggered;
+}
+
+std::string ProcessId(const char* role) {
+  char host[64] = "host";
+  gethostname(host, sizeof host - 1);
+  std::string id = std::string(role) + "@" + host + ":" + std::to_string(getpid());
+  if (id.size() > uavmec_kMaxNameLength) id.resize(uavmec_kMaxNameLength);
+  return id;
 }
 
 }  // namespace uavmec::transport

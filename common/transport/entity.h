@@ -109,4 +109,8 @@ class WaitSet {
   size_t attached_ = 0;
 };
 
+// "role@host:pid", at most kMaxNameLength characters: the key of the status topics, so that two
+// incarnations of one role are told apart.
+std::string ProcessId(const char* role);
+
 }  // namespace uavmec::transport
