@@ -179,6 +179,14 @@ TEST_F(Integration, KilledWorkerRestartsAndCatchesUp) {
   }
 }
 
+const checkpoint::Network& NetworkNamed(const checkpoint::Agent& agent, const std::string& name) {
+  for (const auto& net : agent.networks()) {
+    if (net.name() == name) return net;
+  }
+  ADD_FAILURE() << "checkpoint has no network named " << name;
+  return agent.networks(0);
+}
+
 // (c) SIGTERM the learner, start it again with --resume: version, Adam moments and normalisers
 // continue from the checkpoint.
 TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
@@ -193,8 +201,12 @@ TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
   const std::int64_t v = at_stop.version();
   ASSERT_GE(v, 6);
   ASSERT_LT(v, 20);
-  const auto& net = at_stop.agents(1).networks(0);  // uav 1's flight policy
-  EXPECT_EQ(net.adam().step(), v * 10 * 4);         // epochs x minibatches per update
+  // The critic takes every step (epochs x minibatches per update); the policies may stop an
+  // update early on target-KL, so their counts are only bounded.
+  EXPECT_EQ(NetworkNamed(at_stop.agents(1), "critic").adam().step(), v * 10 * 4);
+  const std::int64_t flight_steps_at_stop = NetworkNamed(at_stop.agents(1), "flight").adam().step();
+  EXPECT_GT(flight_steps_at_stop, 0);
+  EXPECT_LE(flight_steps_at_stop, v * 10 * 4);
   EXPECT_DOUBLE_EQ(at_stop.agents(1).obs_stats().count(), v * 4 * 10);
 
   auto resumed = Learner(cfg, "ppo", {"--resume", out});
@@ -203,7 +215,9 @@ TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
   const checkpoint::Checkpoint end = rl::ReadCheckpointFile(out + "/latest.ckpt");
   EXPECT_EQ(end.version(), 20);
   // Had the optimiser or the normaliser restarted, these would count only the resumed updates.
-  EXPECT_EQ(end.agents(1).networks(2).adam().step(), 20 * 10 * 4);
+  EXPECT_EQ(NetworkNamed(end.agents(1), "critic").adam().step(), 20 * 10 * 4);
+  // The flight policy's Adam continued too: at least one step per resumed update on top.
+  EXPECT_GE(NetworkNamed(end.agents(1), "flight").adam().step(), flight_steps_at_stop + (20 - v));
   EXPECT_DOUBLE_EQ(end.agents(1).obs_stats().count(), 20 * 4 * 10);
   EXPECT_EQ(end.counters().episodes(), 80);
   EXPECT_EQ(MetricsRows(), 20);  // the resumed learner appended to the same metrics.csv
