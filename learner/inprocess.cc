@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 
 #include "config/config.h"
 #include "rl/checkpoint_io.h"
@@ -45,24 +46,27 @@ int RunInProcess(const InProcessOptions& o) {
   std::vector<rl::Actor> actors;
   std::vector<rl::TrajectoryRecorder> recorders;
   std::vector<Rng> sampling(params.num_uavs);
+  std::vector<std::int64_t> actor_versions(params.num_uavs);
   for (int u = 0; u < params.num_uavs; ++u) {
     actors.emplace_back(params.ObsDim(), params.AllocDim(), cfg.network().hidden(),
                         cfg.network().layers());
     actors.back().ImportWeights(core.Weights(u));
+    actor_versions[u] = core.version(u);
     recorders.emplace_back(u, replicas, params.slots, params.ObsDim(), params.AllocDim());
   }
   rl::MetricsWriter metrics(o.out_dir + "/metrics.csv", !o.resume_dir.empty());
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start;
   const std::int64_t start_episodes = core.episodes();
+  const std::int64_t episodes_per_batch = static_cast<std::int64_t>(groups) * replicas;
+  // Plays batch `batch` of every group with the weights in `actors` into `played`.
   std::uint64_t fragment = 0;
-  while (core.episodes() < total) {
-    const std::int64_t version = core.min_version();
+  auto play = [&](std::int64_t batch, std::vector<rl::Trajectory>* played) {
     for (int g = 0; g < groups; ++g) {
-      const std::int64_t first = rl::BatchFirstEpisode(version, groups, g, 0, replicas);
+      const std::int64_t first = rl::BatchFirstEpisode(batch, groups, g, 0, replicas);
       world.Reset(seed, first);
       for (int u = 0; u < params.num_uavs; ++u) {
-        recorders[u].Begin(g, first, core.version(u), fragment);
+        recorders[u].Begin(g, first, actor_versions[u], fragment);
         sampling[u].Seed(rl::SamplingSeed(seed, first, u));
       }
       while (!world.Done()) {
@@ -80,14 +84,16 @@ int RunInProcess(const InProcessOptions& o) {
       }
       for (int u = 0; u < params.num_uavs; ++u) {
         recorders[u].Finish(world.sub(u));
-        core.AddTrajectory(std::move(recorders[u].trajectory()));
+        played->push_back(std::move(recorders[u].trajectory()));
       }
     }
     ++fragment;
-    const auto stats = core.UpdateReady();
-    if (stats.empty()) continue;
-    for (int u = 0; u < params.num_uavs; ++u) actors[u].ImportWeights(core.Weights(u));
-
+  };
+  auto add = [&](std::vector<rl::Trajectory>* played) {
+    for (auto& t : *played) core.AddTrajectory(std::move(t));
+    played->clear();
+  };
+  auto write_round = [&](const std::vector<rl::UpdateStats>& stats) {
     const auto now = std::chrono::steady_clock::now();
     const rl::RoundMetrics m = rl::MakeRoundMetrics(
         core, stats, std::chrono::duration<double>(now - start).count(), start_episodes);
@@ -101,6 +107,30 @@ int RunInProcess(const InProcessOptions& o) {
       std::fflush(stdout);
       last_print = now;
     }
+  };
+  // The same schedule as sync workers over DDS: batch b with version max(0, b - sync_lag). With
+  // lag 1 the next batch is played on a second thread while the update runs (the actors hold a
+  // copy of the weights, so the two share nothing but the core's finished trajectories). After a
+  // resume the first batch is played with the resumed version: older weights are not kept.
+  const bool pipelined = cfg.run().sync() && cfg.run().sync_lag() > 0;
+  std::int64_t next_batch = core.min_version();
+  std::vector<rl::Trajectory> played, ahead;
+  play(next_batch++, &played);
+  add(&played);
+  while (core.episodes() < total) {
+    std::thread rollout;
+    if (pipelined && core.episodes() + episodes_per_batch < total) {
+      rollout = std::thread([&, batch = next_batch++] { play(batch, &ahead); });
+    }
+    const auto stats = core.UpdateReady();
+    if (rollout.joinable()) rollout.join();
+    for (int u = 0; u < params.num_uavs; ++u) {
+      actors[u].ImportWeights(core.Weights(u));
+      actor_versions[u] = core.version(u);
+    }
+    if (!stats.empty()) write_round(stats);
+    if (!pipelined && core.episodes() < total) play(next_batch++, &ahead);
+    add(&ahead);
   }
   if (!o.quiet)
     std::printf("checkpoint: %s\nmetrics: %s/metrics.csv\n", ckpt_path.c_str(), o.out_dir.c_str());

@@ -214,6 +214,7 @@ class Worker {
         dims_(transport::RunDims::FromRunInfo(info)),
         groups_(static_cast<int>(info.groups)),
         sync_(info.sync_mode),
+        sync_lag_(cfg.run().sync_lag()),
         replicas_(cfg.run().replicas()),
         seed_(cfg.run().seed()),
         peer_timeout_(Seconds(cfg.run().peer_timeout_s())),
@@ -278,25 +279,34 @@ class Worker {
         Log("played --max-batches {}; exiting", o_.max_batches);
         return kExitOk;
       }
-      if (batches > 0) {
-        if (sync_) {
-          if (!WaitForVersion(played_version_ + 1)) return kExitOk;  // finished while waiting
-        } else {
-          TakeWeights();
+      int64_t batch = version_;  // async: the version; sync: the batch index
+      if (sync_) {
+        // Batch b is played with version max(0, b - sync_lag). The learner consumes batch v at
+        // version v, so a (re)started worker, or one whose learner was replaced, plays batch v
+        // next, with version v (older weights are gone); otherwise the batch after the last.
+        batch = version_;
+        if (batches > 0) {
+          const Wait w = WaitForVersion(std::max<int64_t>(0, played_batch_ + 1 - sync_lag_));
+          if (w == Wait::kFinished) return kExitOk;
+          if (w == Wait::kReady) batch = std::max(played_batch_ + 1, version_);
         }
+      } else if (batches > 0) {
+        TakeWeights();
+        batch = version_;
       }
       const int64_t v = version_;
       if (v != k_version) {
         k_version = v;
         k = 0;
       }
-      int64_t first = rl::BatchFirstEpisode(v, groups_, o_.group, sync_ ? 0 : k, replicas_);
+      int64_t first = rl::BatchFirstEpisode(batch, groups_, o_.group, sync_ ? 0 : k, replicas_);
       // Async workers of one world may pick up new weights at different batches; the world's
       // uav 0 then decides the episode so that the lockstep does not fall apart.
       if (!sync_ && o_.uav != 0) first = LeaderEpisode(first);
       const auto start = std::chrono::steady_clock::now();
       const int64_t timeouts_before = timeouts_;
       PlayBatch(first, v);
+      played_batch_ = batch;
       ++k;
       ++batches;
       if (!o_.quiet) {
@@ -384,12 +394,13 @@ class Worker {
     Log("weights version {} imported", version_);
   }
 
-  // Sync mode: blocks until weights of at least `version` are imported. False if the learner
-  // finished meanwhile. If another learner takes over meanwhile (resumed from a checkpoint that
-  // may predate this worker's last batch, so that batch is lost), returns with that learner's
-  // weights whatever their version: the caller replays the batch, which in sync mode is the same
-  // batch again (same episode ids, same sampling seed).
-  bool WaitForVersion(int64_t version) {
+  // Sync mode: blocks until weights of at least `version` are imported (kReady). kFinished if
+  // the learner finished meanwhile. If another learner takes over meanwhile (resumed from a
+  // checkpoint that may predate this worker's last batch, so that batch is lost), returns with that
+  // learner's weights whatever their version: the caller replays the batch, which in sync mode is
+  // the same batch again (same episode ids, same sampling seed).
+  enum class Wait { kReady, kNewLearner, kFinished };
+  Wait WaitForVersion(int64_t version) {
     watch_.Rearm();
     // Against the learner the batch was played for: one that started in between may never have
     // received it.
@@ -398,15 +409,15 @@ class Worker {
     for (;;) {
       if (TakeWeights(restarted) && restarted) {
         Log("a new learner took over at version {}; replaying", version_);
-        return true;
+        return Wait::kNewLearner;
       }
-      if (version_ >= version) return true;
+      if (version_ >= version) return Wait::kReady;
       ThrowIfStopped();
       watch_.Poll();
       restarted = restarted || watch_.incarnations() != incarnation;
       if (watch_.finished()) {
         Log("the learner finished; exiting");
-        return false;
+        return Wait::kFinished;
       }
       if (watch_.SilentFor() > o_.learner_timeout_s) {
         throw ExitError(kExitLearnerGone,
@@ -590,7 +601,6 @@ class Worker {
     if (played_.size() > 8) played_.pop_front();
     PublishTrajectory();
     PublishStatus();
-    played_version_ = version;
   }
 
   void PublishTrajectory() {
@@ -623,6 +633,7 @@ class Worker {
   const transport::RunDims dims_;
   const int groups_;
   const bool sync_;
+  const int sync_lag_;
   const int replicas_;
   const uint64_t seed_;
   const dds_duration_t peer_timeout_;
@@ -640,7 +651,7 @@ class Worker {
 
   int64_t version_ = 0;
   bool have_weights_ = false;
-  int64_t played_version_ = -1;
+  int64_t played_batch_ = -1;
   std::vector<char> have_;                 // Gather's "heard from peer u this slot"
   std::optional<rl::ActorWeights> stash_;  // the newest weights not newer than those in use
   int batch_incarnation_ = 0;  // LearnerWatch::incarnations() when the last batch started

@@ -179,6 +179,17 @@ void ValidateConfig(const RunConfig& c) {
     throw ConfigError(Fail("ppo.minibatches", "must not exceed run.replicas x scenario.slots",
                            c.ppo().minibatches()));
   }
+  // Deeper pipelines would only add policy lag: with one batch in flight beside the update, both
+  // cores are already busy.
+  if (c.run().sync_lag() > 1) {
+    throw ConfigError(Fail("run.sync_lag", "must be 0 or 1", c.run().sync_lag()));
+  }
+  if (c.run().sync_lag() > c.ppo().max_policy_lag()) {
+    throw ConfigError(Fail("run.sync_lag",
+                           "must not exceed ppo.max_policy_lag (the learner would "
+                           "drop every batch as stale)",
+                           c.run().sync_lag()));
+  }
   // log D is clipped below at reward_clip, -log(1 - D) above at -reward_clip: negative either way.
   if (c.gail().reward_clip() >= 0) {
     throw ConfigError(Fail("gail.reward_clip", "must be < 0", c.gail().reward_clip()));

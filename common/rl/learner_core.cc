@@ -117,6 +117,22 @@ std::string LearnerCore::AddTrajectory(Trajectory t) {
       cause = "future";
     } else if (current - t.policy_version > config_.ppo().max_policy_lag()) {
       cause = "stale";
+    } else if (config_.run().sync()) {
+      // Sync mode consumes batch `current` next: an earlier batch was consumed already (a
+      // replay after a restart), one past the lag cannot have been played yet.
+      const std::int64_t batch = BatchIndex(t.first_episode, groups_, replicas_);
+      if (batch < current) {
+        cause = "stale";
+      } else if (batch > current + config_.run().sync_lag()) {
+        cause = "future";
+      } else {
+        for (const Trajectory& p : pending_[AgentOf(t.uav)]) {
+          if (p.uav == t.uav && p.group == t.group && p.first_episode == t.first_episode) {
+            cause = "duplicate";  // a restarted worker replaying a batch already received
+            break;
+          }
+        }
+      }
     }
   }
   if (!cause.empty()) {
@@ -169,20 +185,31 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
     if (stale != p.end()) drops_["stale"] += p.end() - stale;
     p.erase(stale, p.end());
   }
+  const bool sync = config_.run().sync();
+  // An agent's next batch goes to the front of its pending list, in a fixed order, so the update
+  // is the same whatever the arrival order. Sync: the batch whose index is the agent's version
+  // (with sync_lag > 0 the next batch may already be pending behind it). Async: the oldest data.
   std::vector<int> ready;
   for (int a = 0; a < static_cast<int>(agents_.size()); ++a) {
-    if (static_cast<int>(pending_[a].size()) >= per_agent) ready.push_back(a);
+    auto& p = pending_[a];
+    const std::int64_t current = agents_[a]->version();
+    auto key = [&](const Trajectory& t) {
+      const std::int64_t batch = BatchIndex(t.first_episode, groups_, replicas_);
+      return std::make_tuple(sync ? batch != current : false, t.policy_version, t.group, t.uav,
+                             t.first_episode);
+    };
+    std::stable_sort(p.begin(), p.end(),
+                     [&](const Trajectory& x, const Trajectory& y) { return key(x) < key(y); });
+    const auto in_batch =
+        sync ? std::count_if(p.begin(), p.end(),
+                             [&](const Trajectory& t) {
+                               return BatchIndex(t.first_episode, groups_, replicas_) == current;
+                             })
+             : static_cast<std::ptrdiff_t>(p.size());
+    if (in_batch >= per_agent) ready.push_back(a);
   }
   if (ready.empty()) return {};
-  if (config_.run().sync() && ready.size() < agents_.size()) return {};  // the barrier
-  for (int a : ready) {
-    // Oldest data first, then a fixed order, so the batch is the same whatever the arrival order.
-    std::stable_sort(pending_[a].begin(), pending_[a].end(),
-                     [](const Trajectory& x, const Trajectory& y) {
-                       return std::make_tuple(x.policy_version, x.group, x.uav, x.first_episode) <
-                              std::make_tuple(y.policy_version, y.group, y.uav, y.first_episode);
-                     });
-  }
+  if (sync && ready.size() < agents_.size()) return {};  // the barrier
   const double alpha = CurrentAlpha();
   if (config_.network().anneal_learning_rate()) {
     const double left = 1.0 - static_cast<double>(episodes_) / config_.run().episodes();

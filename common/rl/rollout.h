@@ -16,15 +16,6 @@
 
 namespace uavmec::rl {
 
-// The episode ids a batch plays, the same in-process and over DDS so that a sync run gives the same
-// result either way: group g's k-th batch with weights version v plays episodes
-// ((v * groups + g) * 64 + k) * replicas + r, r < replicas (k > 0 only in async mode).
-inline constexpr int kMaxBatchesPerVersion = 64;
-inline std::int64_t BatchFirstEpisode(std::int64_t version, int groups, int group, int k,
-                                      int replicas) {
-  return ((version * groups + group) * kMaxBatchesPerVersion + k % kMaxBatchesPerVersion) *
-         static_cast<std::int64_t>(replicas);
-}
 // The behaviour policy's sampling stream of one UAV for one batch.
 inline std::uint64_t SamplingSeed(std::uint64_t run_seed, std::int64_t first_episode, int uav) {
   return HashSeed({run_seed, static_cast<std::uint64_t>(first_episode),

@@ -25,6 +25,22 @@ enum EpisodeField {
 inline constexpr int kNumRawRewardTerms = 6;  // MODEL.md section 6, before their weights
 inline constexpr int kFlightDim = 2;
 
+// The episode ids a batch plays, the same in-process and over DDS so that a sync run gives the same
+// result either way: group g's k-th batch of batch index b plays episodes
+// ((b * groups + g) * 64 + k) * replicas + r, r < replicas. In sync mode k = 0 and batch b is
+// played with weights version max(0, b - run.sync_lag); in async mode b is the weights version and
+// k counts the batches played with it.
+inline constexpr int kMaxBatchesPerVersion = 64;
+inline std::int64_t BatchFirstEpisode(std::int64_t batch, int groups, int group, int k,
+                                      int replicas) {
+  return ((batch * groups + group) * kMaxBatchesPerVersion + k % kMaxBatchesPerVersion) *
+         static_cast<std::int64_t>(replicas);
+}
+// The batch index b of a batch's first episode (the inverse of BatchFirstEpisode).
+inline std::int64_t BatchIndex(std::int64_t first_episode, int groups, int replicas) {
+  return first_episode / (static_cast<std::int64_t>(replicas) * kMaxBatchesPerVersion * groups);
+}
+
 // One episode batch of one UAV: `replicas` complete episodes of `steps` slots each, stepped
 // together. Column c = t * replicas + r holds slot t of replica r (replica r plays episode
 // first_episode + r). Every array is column-major with the per-step width given by its name.

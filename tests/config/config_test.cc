@@ -65,6 +65,14 @@ TEST(Config, IntrinsicRewardClipMustBeNegativeForEitherForm) {
             std::string::npos);
 }
 
+TEST(Config, SyncLagIsZeroOrOneAndWithinThePolicyLag) {
+  EXPECT_NE(ErrorOf("run { sync_lag: 2 }").find("run.sync_lag must be 0 or 1"), std::string::npos);
+  EXPECT_NE(ErrorOf("run { sync_lag: 1 } ppo { max_policy_lag: 0 }")
+                .find("run.sync_lag must not exceed ppo.max_policy_lag"),
+            std::string::npos);
+  EXPECT_EQ(ErrorOf("run { sync_lag: 1 }"), "");
+}
+
 TEST(Config, IntervalWithMinAboveMaxIsNamed) {
   const std::string e = ErrorOf("scenario { task_bits_min: 6e6 task_bits_max: 5e6 }");
   EXPECT_NE(e.find("scenario.task_bits_min"), std::string::npos) << e;

@@ -262,6 +262,29 @@ TEST_F(Integration, SyncRunsAreBitReproducible) {
   EXPECT_EQ(WeightsHash(dir_ + "/inprocess/latest.ckpt"), hashes[0]);
 }
 
+// (d') Pipelined sync (run.sync_lag 1: workers play batch b + 1 while the learner updates on b) is
+// just as reproducible: the DDS run equals the in-process driver's, and differs from lag 0's.
+TEST_F(Integration, PipelinedSyncRunEqualsTheInProcessDriver) {
+  const std::string cfg = Config("episodes: 24 seed: 7 sync_lag: 1");
+  const std::string strict = Config("episodes: 24 seed: 7", "", "strict.pbtxt");
+  auto learner = Learner(cfg, "ppo", {}, dir_ + "/dds");
+  auto workers = Workers(cfg);
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary(dir_ + "/dds");
+  EXPECT_EQ(s["version"], 6);
+  EXPECT_EQ(s["drops"].size(), 0u) << s.dump();
+  for (const auto& [config, out] : {std::pair{cfg, "/inprocess"}, std::pair{strict, "/strict"}}) {
+    Process inprocess({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", config,
+                       "--algo", "ppo", "--out", dir_ + out},
+                      dir_ + out + ".log");
+    ExpectExit(inprocess, 0, 60s, "in-process learner");
+  }
+  const std::string dds = WeightsHash(dir_ + "/dds/latest.ckpt");
+  EXPECT_EQ(WeightsHash(dir_ + "/inprocess/latest.ckpt"), dds);
+  EXPECT_NE(WeightsHash(dir_ + "/strict/latest.ckpt"), dds);
+}
+
 // (e) A worker whose config differs from the learner's refuses to start, naming the difference.
 TEST_F(Integration, MismatchingWorkerConfigIsRefused) {
   const std::string cfg = Config("episodes: 400");

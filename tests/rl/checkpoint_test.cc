@@ -48,8 +48,8 @@ TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdenticall
   FillExpert(straight);
   FillExpert(stopped);
   for (int k = 0; k < 3; ++k) {
-    Round(straight, 2 * k);
-    if (k < 2) Round(stopped, 2 * k);
+    Round(straight, k);
+    if (k < 2) Round(stopped, k);
   }
   WriteCheckpointFile(path_, stopped.ToCheckpoint());
   const checkpoint::Checkpoint loaded = ReadCheckpointFile(path_);
@@ -63,7 +63,7 @@ TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdenticall
   resumed.Restore(loaded);
   FillExpert(resumed);  // the expert buffer is refilled by the expert generator, not stored
   EXPECT_EQ(resumed.ToCheckpoint().SerializeAsString(), loaded.SerializeAsString());
-  Round(resumed, 4);
+  Round(resumed, 2);
   EXPECT_EQ(resumed.Weights(1).flight, straight.Weights(1).flight);
   EXPECT_EQ(resumed.Weights(3).alloc, straight.Weights(3).alloc);
   EXPECT_EQ(resumed.version(0), 3);

@@ -42,8 +42,7 @@ TEST(LearnerCore, AsyncUpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
 TEST(LearnerCore, SyncWaitsForEveryAgentAndAssemblesInAFixedOrder) {
   const config::RunConfig cfg = SmallConfig("run { groups: 2 }");
   LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
-  auto g0 = Rollout(a, 0), g1 = Rollout(a, 100);
-  for (auto& t : g1) t.group = 1;
+  auto g0 = Rollout(a, 0, 0), g1 = Rollout(a, 0, 1);
   for (int u = 0; u < 4; ++u) EXPECT_EQ(a.AddTrajectory(g0[u]), "");
   EXPECT_TRUE(a.UpdateReady().empty());  // every agent needs both groups
   for (int u = 0; u < 3; ++u) EXPECT_EQ(a.AddTrajectory(g1[u]), "");
@@ -64,6 +63,35 @@ TEST(LearnerCore, SyncWaitsForEveryAgentAndAssemblesInAFixedOrder) {
   EXPECT_EQ(a.AddTrajectory(bad_group), "group");
 }
 
+// run.sync_lag 1: batch b + 1 (played with version b) may arrive before batch b is consumed. Sync
+// mode consumes batch v at version v whatever the arrival order, and refuses batches it consumed
+// already, batches past the lag and a second copy of a pending one.
+TEST(LearnerCore, PipelinedSyncConsumesBatchesByIndex) {
+  const config::RunConfig cfg = SmallConfig("run { sync_lag: 1 }");
+  LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
+  const auto batch0 = Rollout(a, 0), batch1 = Rollout(a, 1);  // both with version 0
+  for (const auto& t : batch1) EXPECT_EQ(a.AddTrajectory(t), "");
+  EXPECT_TRUE(a.UpdateReady().empty());  // batch 0 first
+  EXPECT_EQ(a.AddTrajectory(batch1[2]), "duplicate");
+  EXPECT_EQ(a.AddTrajectory(Rollout(a, 2)[0]), "future");  // batch 2 needs version >= 1
+  for (const auto& t : batch0) EXPECT_EQ(a.AddTrajectory(t), "");
+  ASSERT_EQ(a.UpdateReady().size(), 4u);
+  EXPECT_EQ(a.version(0), 1);
+  ASSERT_EQ(a.UpdateReady().size(), 4u);  // batch 1 was pending
+  EXPECT_EQ(a.version(0), 2);
+  EXPECT_TRUE(a.UpdateReady().empty());
+  EXPECT_EQ(a.AddTrajectory(batch0[1]), "stale");  // consumed already: a replay
+  EXPECT_EQ(a.drops().at("duplicate"), 1);
+  EXPECT_EQ(a.drops().at("future"), 1);
+  EXPECT_EQ(a.drops().at("stale"), 1);
+  // The same batches in the order they were played give the same weights.
+  for (const auto& t : batch0) b.AddTrajectory(t);
+  ASSERT_EQ(b.UpdateReady().size(), 4u);
+  for (const auto& t : batch1) b.AddTrajectory(t);
+  ASSERT_EQ(b.UpdateReady().size(), 4u);
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(a.Weights(u).flight, b.Weights(u).flight);
+}
+
 TEST(LearnerCore, DropsBadTrajectoriesByCause) {
   LearnerCore core(SmallConfig("ppo { max_policy_lag: 1 }"), Algo::kPpo);
   auto batch = Rollout(core, 0);
@@ -80,8 +108,8 @@ TEST(LearnerCore, DropsBadTrajectoriesByCause) {
   future.policy_version = 5;
   EXPECT_EQ(core.AddTrajectory(future), "future");
   // Two updates later, version-0 data is 2 > max_policy_lag versions old.
-  Round(core, 10);
-  Round(core, 20);
+  Round(core, 0);
+  Round(core, 1);
   Trajectory stale = batch[0];
   EXPECT_EQ(core.AddTrajectory(stale), "stale");
   EXPECT_EQ(core.drops().at("uav"), 1);
@@ -117,7 +145,7 @@ TEST(LearnerCore, TheDiscriminatorLearnsToTellTheExpertFromTheAgent) {
   FillExpert(core);
   double first = 0, last = 0;  // mean accuracy over the agents: first round, last ten rounds
   for (int k = 0; k < 40; ++k) {
-    const auto stats = Round(core, 2 * k);
+    const auto stats = Round(core, k);
     double acc = 0;
     for (const auto& s : stats) acc += s.disc_accuracy / stats.size();
     if (k == 0) first = acc;

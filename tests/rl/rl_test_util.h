@@ -25,13 +25,15 @@ inline config::RunConfig SmallConfig(const std::string& extra = "") {
   return c;
 }
 
-// One episode batch of every UAV, acted by the core's current weights with sampling seeded by
-// `first_episode`, so the same call gives the same trajectories.
-inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t first_episode) {
+// Batch `batch` of world `group` for every UAV (the episodes BatchFirstEpisode numbers), acted by
+// the core's current weights with sampling seeded by the first episode, so the same call gives
+// the same trajectories. Sync mode consumes batch b at version b.
+inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t batch, int group = 0) {
   const config::RunConfig& cfg = core.config();
   const sim::SimParams p = config::ToSimParams(cfg);
   const sim::Layout layout = sim::Layout::Generate(p);
   const int reps = cfg.run().replicas();
+  const std::int64_t first_episode = BatchFirstEpisode(batch, cfg.run().groups(), group, 0, reps);
   sim::World world(p, layout, reps);
   world.Reset(cfg.run().seed(), first_episode);
   std::vector<Actor> actors;
@@ -41,7 +43,8 @@ inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t fir
     actors.emplace_back(p.ObsDim(), p.AllocDim(), cfg.network().hidden(), cfg.network().layers());
     actors.back().ImportWeights(core.Weights(u));
     rec.emplace_back(u, reps, p.slots, p.ObsDim(), p.AllocDim());
-    rec.back().Begin(0, first_episode, core.version(u), static_cast<std::uint64_t>(first_episode));
+    rec.back().Begin(group, first_episode, core.version(u),
+                     static_cast<std::uint64_t>(first_episode));
     rng.emplace_back(static_cast<std::uint64_t>(first_episode * 31 + u));
   }
   while (!world.Done()) {
@@ -72,9 +75,9 @@ inline void FillExpert(LearnerCore& core) {
   }
 }
 
-// One full round: roll out, feed, update.
-inline std::vector<UpdateStats> Round(LearnerCore& core, std::int64_t first_episode) {
-  for (auto& t : Rollout(core, first_episode)) core.AddTrajectory(std::move(t));
+// One full round: roll out batch `batch`, feed, update.
+inline std::vector<UpdateStats> Round(LearnerCore& core, std::int64_t batch) {
+  for (auto& t : Rollout(core, batch)) core.AddTrajectory(std::move(t));
   return core.UpdateReady();
 }
 
