@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The local launcher: a whole distributed run on this machine over the loopback DDS profile.
 #   deploy/run_local.sh [--algo dppoil|ppo] [--episodes N] [--groups G] [--replicas E]
-#                       [--config F] [--out DIR] [--seed S] [--async]
+#                       [--config F] [--out DIR] [--seed S] [--async] [--sync-lag 0|1]
 # Starts the learner, the expert generator (DPPOIL) and G x N rollout workers as separate
 # processes, one log each in the run folder; shows one live progress line; stops every process
 # cleanly on Ctrl-C or at the end; then writes the evaluation report and two images: the learning
@@ -9,7 +9,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin=${UAVMEC_BIN:-$here/build/bin}
-algo=dppoil episodes=4000 groups=1 replicas=16 seed=1 async=""
+algo=dppoil episodes=4000 groups=1 replicas=16 seed=1 async="" sync_lag=()
 config=$here/deploy/configs/paper.pbtxt
 out=""
 while [ $# -gt 0 ]; do
@@ -22,6 +22,7 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --async) async=--async; shift ;;
+    --sync-lag) sync_lag=(--sync-lag "$2"); shift 2 ;;
     -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "run_local.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -37,7 +38,7 @@ export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$here/deploy/dds/loopback.xml}
 
 # Validates the config and the overrides once, before anything starts.
 "$bin/uavmec_learner" --print-config --config "$config" --episodes "$episodes" --replicas "$replicas" \
-  --groups "$groups" --seed "$seed" $async > "$out/config.pbtxt"
+  --groups "$groups" --seed "$seed" $async ${sync_lag[@]+"${sync_lag[@]}"} > "$out/config.pbtxt"
 uavs=$(awk '/num_uavs:/ {print $2; exit}' "$out/config.pbtxt")
 
 pids=()

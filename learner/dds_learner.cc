@@ -40,7 +40,7 @@ struct SenderState {
 
 class DdsLearner {
  public:
-  explicit DdsLearner(const DdsOptions& o)
+  explicit DdsLearner(const LearnerOptions& o)
       : o_(o),
         cfg_(o.config),
         params_(config::ToSimParams(cfg_)),
@@ -274,7 +274,7 @@ class DdsLearner {
     }
   }
 
-  DdsOptions o_;
+  LearnerOptions o_;
   config::RunConfig cfg_;
   sim::SimParams params_;
   rl::LearnerCore core_;
@@ -297,7 +297,7 @@ class DdsLearner {
 
 }  // namespace
 
-int RunDds(const DdsOptions& options) {
+int RunDds(const LearnerOptions& options) {
   struct sigaction sa;
   std::memset(&sa, 0, sizeof sa);
   sa.sa_handler = OnSignal;

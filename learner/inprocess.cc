@@ -13,7 +13,7 @@
 
 namespace uavmec::learner {
 
-int RunInProcess(const InProcessOptions& o) {
+int RunInProcess(const LearnerOptions& o) {
   const config::RunConfig& cfg = o.config;
   const sim::SimParams params = config::ToSimParams(cfg);
   const sim::Layout layout = sim::Layout::Generate(params);

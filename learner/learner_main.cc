@@ -16,7 +16,7 @@ int Run(int argc, char** argv) {
   std::string algo = "dppoil", config_path, out_dir = "runs/latest", resume_dir;
   std::int64_t episodes = 0;
   std::uint64_t seed = 0;
-  int replicas = 0, threads = 2, domain = 0, groups = 0;
+  int replicas = 0, threads = 2, domain = 0, groups = 0, sync_lag = -1;
   std::string run_name;
   bool async = false;
   bool inprocess = false, print_config = false, quiet = false;
@@ -34,6 +34,10 @@ int Run(int argc, char** argv) {
   app.add_option("--groups", groups, "Worker groups (worlds) per update (overrides run.groups)")
       ->check(CLI::Range(1, 64));
   app.add_flag("--async", async, "Async mode: workers never wait for new weights (run.sync false)");
+  app.add_option("--sync-lag", sync_lag,
+                 "Sync mode: batch b plays with version b - L, so with 1 rollout overlaps the "
+                 "update (overrides run.sync_lag)")
+      ->check(CLI::Range(0, 1));
   app.add_option("--run", run_name, "Run name, the DDS partition (overrides run.name)");
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--out", out_dir, "Run folder: metrics.csv, latest.ckpt")->capture_default_str();
@@ -62,30 +66,22 @@ int Run(int argc, char** argv) {
   if (replicas > 0) config.mutable_run()->set_replicas(replicas);
   if (groups > 0) config.mutable_run()->set_groups(groups);
   if (async) config.mutable_run()->set_sync(false);
+  if (sync_lag >= 0) config.mutable_run()->set_sync_lag(sync_lag);
   if (!run_name.empty()) config.mutable_run()->set_name(run_name);
   uavmec::config::ValidateConfig(config);
   if (print_config) {
     std::cout << uavmec::config::ConfigToText(config);
     return 0;
   }
-  if (!inprocess) {
-    uavmec::learner::DdsOptions d;
-    d.config = config;
-    d.algo = uavmec::rl::ParseAlgo(algo);
-    d.out_dir = out_dir;
-    d.resume_dir = resume_dir;
-    d.domain = domain;
-    d.threads = threads;
-    d.quiet = quiet;
-    return uavmec::learner::RunDds(d);
-  }
-  uavmec::learner::InProcessOptions o;
+  uavmec::learner::LearnerOptions o;
   o.config = config;
   o.algo = uavmec::rl::ParseAlgo(algo);
   o.out_dir = out_dir;
   o.resume_dir = resume_dir;
   o.quiet = quiet;
   o.threads = threads;
+  o.domain = domain;
+  if (!inprocess) return uavmec::learner::RunDds(o);
   return uavmec::learner::RunInProcess(o);
 }
 

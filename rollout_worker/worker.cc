@@ -607,9 +607,19 @@ class Worker {
     uavmec_Trajectory s;
     transport::TrajectoryScratch keep;
     transport::BindTrajectory(recorder_.trajectory(), o_.run, &keep, &s);
-    if (!trajectory_writer_.TryWrite(s)) {
-      // Back-pressure past kMaxBlockingTime: the learner will see a fragment_seq gap.
-      spdlog::warn("Trajectory {} not sent: the learner did not keep up", fragment_seq_);
+    // Back-pressure past kMaxBlockingTime (the learner's reader is full) fails a write. In sync
+    // mode the learner cannot move on without this batch, so it is retried for as long as the
+    // learner is alive; in async mode it is given up and the learner counts a fragment_seq gap.
+    while (!trajectory_writer_.TryWrite(s)) {
+      ThrowIfStopped();
+      watch_.Poll();
+      if (!sync_ || watch_.finished() || watch_.SilentFor() > o_.learner_timeout_s) {
+        spdlog::warn("Trajectory {} not sent: the learner did not keep up", fragment_seq_);
+        break;
+      }
+      LogOnce("trajectory back-pressure",
+              "Trajectory " + std::to_string(fragment_seq_) +
+                  " held back by the learner's back-pressure; retrying");
     }
     ++fragment_seq_;
   }

@@ -56,7 +56,7 @@ TEST_P(Learning, BeatsRandomAndApproachesTheExpert) {
   const auto random = eval::Evaluate(cfg, eval::HeuristicPolicyFactory("random", p), o);
   const auto expert = eval::Evaluate(cfg, eval::HeuristicPolicyFactory("expert", p), o);
 
-  learner::InProcessOptions run;
+  learner::LearnerOptions run;
   run.config = cfg;
   run.config.mutable_run()->set_episodes(kEpisodes);
   run.algo = GetParam();
