@@ -40,21 +40,36 @@ void Adam<Scalar>::Step(Span<Scalar> params, Span<const Scalar> grads) {
   p.array() -= step_size * m.array() / (v.array().sqrt() * inv_sqrt_bias2 + eps);
 }
 
+namespace {
+
+// Sum of squares accumulated in double across blocks, each block summed by Eigen's vectorised
+// squaredNorm in Scalar: a float-to-double cast per element does not vectorise here and made the
+// gradient-norm clip ~7% of an update; blocks of 1024 keep the float rounding error near 1e-7.
+template <typename Scalar>
+double SquaredNorm(Span<const Scalar> b) {
+  constexpr std::size_t kBlock = 1024;
+  const auto v = AsConstVector(b);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < b.size(); i += kBlock) {
+    const auto n = static_cast<Eigen::Index>(std::min(kBlock, b.size() - i));
+    sum += static_cast<double>(v.segment(static_cast<Eigen::Index>(i), n).squaredNorm());
+  }
+  return sum;
+}
+
+}  // namespace
+
 template <typename Scalar>
 double GlobalNorm(std::initializer_list<Span<const Scalar>> buffers) {
   double sum = 0.0;
-  for (const Span<const Scalar>& b : buffers) {
-    sum += AsConstVector(b).template cast<double>().squaredNorm();
-  }
+  for (const Span<const Scalar>& b : buffers) sum += SquaredNorm(b);
   return std::sqrt(sum);
 }
 
 template <typename Scalar>
 double ClipGradNorm(std::initializer_list<Span<Scalar>> buffers, double max_norm) {
   double sum = 0.0;
-  for (const Span<Scalar>& b : buffers) {
-    sum += AsConstVector(b).template cast<double>().squaredNorm();
-  }
+  for (const Span<Scalar>& b : buffers) sum += SquaredNorm(Span<const Scalar>(b.data(), b.size()));
   const double norm = std::sqrt(sum);
   const double coef = max_norm / (norm + 1e-6);
   if (coef < 1.0) {
