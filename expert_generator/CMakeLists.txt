@@ -1,2 +1,2 @@
 add_executable(uavmec_expert expert_main.cc)
-target_link_libraries(uavmec_expert PRIVATE uavmec_worker_lib CLI11::CLI11)
+target_link_libraries(uavmec_expert PRIVATE uavmec_transport uavmec_config CLI11::CLI11)

@@ -12,14 +12,14 @@
 #include "base/rng.h"
 #include "config/config.h"
 #include "rl/rollout.h"
-#include "rollout_worker/worker.h"
 #include "sim/layout.h"
 #include "transport/convert.h"
+#include "transport/run_member.h"
 
 namespace {
 
-using uavmec::worker::ExitError;
-using uavmec::worker::kExitLearnerGone;
+using uavmec::transport::ExitError;
+using uavmec::transport::kExitLearnerGone;
 
 struct Options {
   std::string config_path, run;
@@ -62,13 +62,14 @@ int RunExpert(const Options& o) {
   config::ValidateConfig(cfg);
   transport::RunSession session(o.run, o.domain);
   spdlog::info("uavmec_expert: run '{}' domain {}", o.run, o.domain);
-  const auto info = uavmec::worker::WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
+  const auto info =
+      uavmec::transport::WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
   // The learner's E, groups and sync mode: the expert's episodes do not depend on them (a batch
   // size only groups the same episodes), so they are not this process's to disagree with.
   cfg.mutable_run()->set_replicas(static_cast<int>(info->replicas));
   cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
   cfg.mutable_run()->set_sync(info->sync_mode);
-  uavmec::worker::CheckSameConfig(cfg, *info);
+  uavmec::transport::CheckSameConfig(cfg, *info);
   // The buffer size is the learner's (gail is not part of the rollout config hash).
   const config::RunConfig learners = config::ParseConfig(info->config_text, "RunInfo.config_text");
   const std::int64_t buffer_episodes = learners.gail().expert_buffer_episodes();
@@ -78,10 +79,10 @@ int RunExpert(const Options& o) {
   const uavmec::sim::Layout layout = uavmec::sim::Layout::Generate(params);
   const std::uint64_t seed = uavmec::HashSeed({cfg.run().seed(), 0xe4e7u});
   transport::Writer<uavmec_ExpertSamples> writer(session.publisher());
-  uavmec::worker::LearnerWatch watch(session);
+  uavmec::transport::LearnerWatch watch(session);
   // Samples written before the learner's reader matched would be lost (volatile topic).
   while (!writer.WaitForMatch(DDS_MSECS(100))) {
-    uavmec::worker::ThrowIfStopped();
+    uavmec::transport::ThrowIfStopped();
     watch.Poll();
     if (watch.SilentFor() > o.learner_timeout_s) {
       throw ExitError(kExitLearnerGone, "no ExpertSamples reader (learner) matched");
@@ -92,7 +93,7 @@ int RunExpert(const Options& o) {
   std::vector<std::uint32_t> seq(n, 0);
   std::vector<std::int64_t> published(n, 0);
   auto check_learner = [&] {
-    uavmec::worker::ThrowIfStopped();
+    uavmec::transport::ThrowIfStopped();
     if (watch.SilentFor() > o.learner_timeout_s) {
       throw ExitError(kExitLearnerGone, "the learner is gone: no LearnerStatus for " +
                                             std::to_string(static_cast<int>(o.learner_timeout_s)) +
@@ -179,7 +180,7 @@ int Run(int argc, char** argv) {
     return app.exit(e);
   }
   o.has_seed = app.count("--seed") > 0;
-  uavmec::worker::InstallStopHandlers();
+  uavmec::transport::InstallStopHandlers();
   return RunExpert(o);
 }
 
@@ -188,14 +189,14 @@ int Run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return Run(argc, argv);
-  } catch (const uavmec::worker::Stopped&) {
+  } catch (const uavmec::transport::Stopped&) {
     std::fprintf(stderr, "uavmec_expert: stopped by signal\n");
-    return uavmec::worker::kExitOk;
-  } catch (const uavmec::worker::ExitError& e) {
+    return uavmec::transport::kExitOk;
+  } catch (const uavmec::transport::ExitError& e) {
     std::fprintf(stderr, "uavmec_expert: %s\n", e.what());
     return e.code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "uavmec_expert: error: %s\n", e.what());
-    return uavmec::worker::kExitError;
+    return uavmec::transport::kExitError;
   }
 }

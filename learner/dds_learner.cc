@@ -27,10 +27,6 @@ namespace {
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-void CopyString(char* dst, std::size_t size, const std::string& src) {
-  std::snprintf(dst, size, "%s", src.c_str());
-}
-
 // Duplicate and gap detection per sender. A restarted worker is a new DDS writer (a new
 // publication handle) and starts its fragment_seq again at 0.
 struct SenderState {
@@ -143,7 +139,7 @@ class DdsLearner {
   void PublishRunInfo() {
     auto info = std::make_unique<uavmec_RunInfo>();
     std::memset(info.get(), 0, sizeof(*info));
-    CopyString(info->run_id, sizeof info->run_id, cfg_.run().name());
+    transport::CopyString(info->run_id, sizeof info->run_id, cfg_.run().name());
     info->protocol_version = uavmec_kProtocolVersion;
     info->config_hash = config::RolloutConfigHash(cfg_);
     info->num_uavs = params_.num_uavs;
@@ -157,7 +153,7 @@ class DdsLearner {
     const std::string text = config::ConfigToText(cfg_);
     if (text.size() >= sizeof info->config_text)
       throw std::runtime_error("config text exceeds the RunInfo bound");
-    CopyString(info->config_text, sizeof info->config_text, text);
+    transport::CopyString(info->config_text, sizeof info->config_text, text);
     dims_ = transport::RunDims::FromRunInfo(*info);
     run_info_writer_.Write(*info);
   }
@@ -174,8 +170,8 @@ class DdsLearner {
   void PublishStatus(bool finished) {
     uavmec_LearnerStatus s;
     std::memset(&s, 0, sizeof s);
-    CopyString(s.process_id, sizeof s.process_id, process_id_);
-    CopyString(s.run_id, sizeof s.run_id, cfg_.run().name());
+    transport::CopyString(s.process_id, sizeof s.process_id, process_id_);
+    transport::CopyString(s.run_id, sizeof s.run_id, cfg_.run().name());
     s.version = static_cast<std::uint32_t>(core_.min_version());
     s.episodes = static_cast<std::uint32_t>(core_.episodes());
     s.env_steps = static_cast<std::uint64_t>(core_.env_steps());

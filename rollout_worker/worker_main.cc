@@ -41,7 +41,7 @@ int Run(int argc, char** argv) {
     return app.exit(e);
   }
   if (app.count("--seed")) o.seed = seed;
-  uavmec::worker::InstallStopHandlers();
+  uavmec::transport::InstallStopHandlers();
   return uavmec::worker::RunWorker(o);
 }
 
@@ -50,14 +50,14 @@ int Run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return Run(argc, argv);
-  } catch (const uavmec::worker::Stopped&) {
+  } catch (const uavmec::transport::Stopped&) {
     std::fprintf(stderr, "uavmec_worker: stopped by signal\n");
-    return uavmec::worker::kExitOk;
-  } catch (const uavmec::worker::ExitError& e) {
+    return uavmec::transport::kExitOk;
+  } catch (const uavmec::transport::ExitError& e) {
     std::fprintf(stderr, "uavmec_worker: %s\n", e.what());
     return e.code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "uavmec_worker: error: %s\n", e.what());
-    return uavmec::worker::kExitError;
+    return uavmec::transport::kExitError;
   }
 }

@@ -1,5 +1,6 @@
 #include "transport/convert.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -236,6 +237,12 @@ void BindUavState(uint32_t group, uint32_t uav, uint32_t episode, uint32_t slot,
   out->slot = slot;
   out->replicas = static_cast<uint32_t>(positions.size() / 2);
   BindSequence(&out->positions, positions, uavmec_kMaxPositionFloats, "positions");
+}
+
+void CopyString(char* dst, std::size_t size, const std::string& src) {
+  const std::size_t n = std::min(size - 1, src.size());
+  std::memcpy(dst, src.data(), n);
+  dst[n] = '\0';
 }
 
 }  // namespace uavmec::transport

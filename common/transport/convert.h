@@ -65,4 +65,8 @@ rl::ExpertSamples ToExpertSamples(const uavmec_ExpertSamples& s);
 void BindUavState(uint32_t group, uint32_t uav, uint32_t episode, uint32_t slot,
                   const std::vector<double>& positions, uavmec_UavState* out);
 
+// Copies `src` into a fixed char array of the IDL (a process id, a run id), truncated to fit and
+// always NUL-terminated.
+void CopyString(char* dst, std::size_t size, const std::string& src);
+
 }  // namespace uavmec::transport

@@ -1,0 +1,175 @@
+#include "transport/run_member.h"
+
+#include <google/protobuf/text_format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+
+#include "config/config.h"
+#include "transport/validate.h"
+
+namespace uavmec::transport {
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+void OnSignal(int) { g_stop = 1; }
+
+// Waits are sliced so that a signal ends them within this long.
+constexpr dds_duration_t kWaitSlice = DDS_MSECS(50);
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
+
+std::string FieldValue(const google::protobuf::Message& m,
+                       const google::protobuf::FieldDescriptor* f, int index) {
+  std::string s;
+  google::protobuf::TextFormat::PrintFieldValueToString(m, f, index, &s);
+  return s;
+}
+
+bool FirstDifference(const google::protobuf::Message& a, const google::protobuf::Message& b,
+                     const std::string& prefix, std::string* out) {
+  using google::protobuf::FieldDescriptor;
+  const auto* d = a.GetDescriptor();
+  const auto* ra = a.GetReflection();
+  const auto* rb = b.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
+    const bool is_message = f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE;
+    if (f->is_repeated()) {
+      const int na = ra->FieldSize(a, f), nb = rb->FieldSize(b, f);
+      for (int j = 0; j < std::min(na, nb); ++j) {
+        const std::string at = path + "[" + std::to_string(j) + "]";
+        if (is_message) {
+          if (FirstDifference(ra->GetRepeatedMessage(a, f, j), rb->GetRepeatedMessage(b, f, j), at,
+                              out)) {
+            return true;
+          }
+        } else if (FieldValue(a, f, j) != FieldValue(b, f, j)) {
+          *out = at + " is " + FieldValue(a, f, j) + " here, " + FieldValue(b, f, j) +
+                 " at the learner";
+          return true;
+        }
+      }
+      if (na != nb) {
+        *out = path + " has " + std::to_string(na) + " entries here, " + std::to_string(nb) +
+               " at the learner";
+        return true;
+      }
+    } else if (is_message) {
+      // GetMessage gives the default instance of an unset field, so unset and all-default match.
+      if (FirstDifference(ra->GetMessage(a, f), rb->GetMessage(b, f), path, out)) return true;
+    } else if (FieldValue(a, f, -1) != FieldValue(b, f, -1)) {
+      *out = path + " is " + FieldValue(a, f, -1) + " here, " + FieldValue(b, f, -1) +
+             " at the learner";
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+void InstallStopHandlers() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool StopRequested() { return g_stop != 0; }
+
+void ThrowIfStopped() {
+  if (StopRequested()) throw Stopped();
+}
+
+std::string ConfigDifference(const config::RunConfig& mine, const config::RunConfig& learners) {
+  std::string out;
+  FirstDifference(mine, learners, "", &out);
+  return out;
+}
+
+std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
+                                               int domain, double timeout_s) {
+  Reader<uavmec_RunInfo> reader(session.subscriber());
+  auto info = std::make_unique<uavmec_RunInfo>();
+  bool got = false;
+  const int64_t deadline = NowNs() + Seconds(timeout_s);
+  while (!got) {
+    ThrowIfStopped();
+    // RunInfo has no sequences (its strings are inline arrays), so a plain copy owns everything.
+    reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
+      std::memcpy(info.get(), &s, sizeof s);
+      got = true;
+    });
+    if (got) break;
+    if (NowNs() >= deadline) {
+      throw ExitError(kExitLearnerGone,
+                      "no RunInfo for run '" + run + "' on domain " + std::to_string(domain) +
+                          " within " + std::to_string(static_cast<int>(timeout_s)) +
+                          " s: is the learner running with the same --run, --domain and "
+                          "CYCLONEDDS_URI?");
+    }
+    reader.WaitForData(kWaitSlice);
+  }
+  if (info->protocol_version != uavmec_kProtocolVersion) {
+    throw ExitError(kExitConfigMismatch,
+                    "the learner speaks protocol version " +
+                        std::to_string(info->protocol_version) + ", this build " +
+                        std::to_string(uavmec_kProtocolVersion) + ": rebuild from the same IDL");
+  }
+  const SampleCheck check = CheckRunInfo(*info);
+  if (!check.ok()) {
+    throw ExitError(kExitConfigMismatch, "the learner's RunInfo is invalid: " + check.message());
+  }
+  if (std::strncmp(info->run_id, run.c_str(), sizeof info->run_id) != 0) {
+    spdlog::warn("RunInfo names run '{}' in partition '{}'", info->run_id, run);
+  }
+  return info;
+}
+
+void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) {
+  if (config::RolloutConfigHash(mine) == info.config_hash) return;
+  std::string diff;
+  try {
+    const config::RunConfig learners =
+        config::ParseConfig(std::string(info.config_text), "RunInfo.config_text");
+    diff = ConfigDifference(config::RolloutPart(mine), config::RolloutPart(learners));
+  } catch (const std::exception& e) {
+    diff = std::string("the learner's config text does not parse here (") + e.what() + ")";
+  }
+  if (diff.empty()) diff = "hashes differ but no field does (a different build of config.proto?)";
+  throw ExitError(kExitConfigMismatch, "config mismatch with the learner: " + diff);
+}
+
+LearnerWatch::LearnerWatch(const RunSession& session)
+    : reader_(session.subscriber()), last_heard_ns_(NowNs()) {}
+
+void LearnerWatch::Poll() {
+  reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
+    last_heard_ns_ = NowNs();
+    if (learner_id_ != s.process_id) {
+      if (!learner_id_.empty()) ++incarnations_;
+      learner_id_ = s.process_id;
+    }
+    if (s.finished) finished_ = true;
+    expert_full_ = s.expert_full;
+  });
+}
+
+double LearnerWatch::SilentFor() const { return (NowNs() - last_heard_ns_) * 1e-9; }
+
+void LearnerWatch::Rearm() { last_heard_ns_ = NowNs(); }
+
+}  // namespace uavmec::transport
