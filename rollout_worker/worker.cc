@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cstring>
 #include <deque>
-#include <map>
 #include <optional>
 #include <set>
 #include <utility>
@@ -57,6 +56,74 @@ namespace {
 // One episode batch's slot position (episode id of replica 0, slot), ordered as played.
 using SlotKey = std::pair<uint32_t, uint32_t>;
 
+// One peer's received UavStates that are not used yet, in a pool sized once: a message costs a
+// copy, not an allocation. A peer runs ahead by one slot at most while it waits for us, so the
+// pool (two episodes' slots) only fills when a peer moved on without us; then the oldest go.
+class PendingStates {
+ public:
+  void Reserve(size_t capacity, size_t width) {
+    entries_.assign(capacity, Entry{});
+    for (Entry& e : entries_) e.positions.resize(width);
+  }
+  // Keeps `n` positions (checked against the run's dimensions before, so n is the width).
+  void Put(const SlotKey& key, const double* positions, size_t n) {
+    Entry* slot = nullptr;
+    for (Entry& e : entries_) {
+      if (e.used && e.key == key) slot = &e;
+    }
+    for (Entry& e : entries_) {
+      if (!slot && !e.used) slot = &e;
+    }
+    if (!slot) slot = Oldest();
+    slot->used = true;
+    slot->key = key;
+    std::copy(positions, positions + std::min(n, slot->positions.size()), slot->positions.begin());
+  }
+  const std::vector<double>* Find(const SlotKey& key) const {
+    for (const Entry& e : entries_) {
+      if (e.used && e.key == key) return &e.positions;
+    }
+    return nullptr;
+  }
+  // Drops every state at or before `key`.
+  void EraseThrough(const SlotKey& key) {
+    EraseIf([&](const SlotKey& k) { return k <= key; });
+  }
+  template <typename Pred>
+  void EraseIf(Pred pred) {
+    for (Entry& e : entries_) {
+      if (e.used && pred(e.key)) e.used = false;
+    }
+  }
+  // The smallest key that satisfies pred, if any.
+  template <typename Pred>
+  std::optional<SlotKey> FirstWhere(Pred pred) const {
+    std::optional<SlotKey> best;
+    for (const Entry& e : entries_) {
+      if (e.used && pred(e.key) && (!best || e.key < *best)) best = e.key;
+    }
+    return best;
+  }
+  bool empty() const {
+    return std::none_of(entries_.begin(), entries_.end(), [](const Entry& e) { return e.used; });
+  }
+
+ private:
+  struct Entry {
+    bool used = false;
+    SlotKey key{};
+    std::vector<double> positions;
+  };
+  Entry* Oldest() {
+    Entry* oldest = &entries_.front();
+    for (Entry& e : entries_) {
+      if (e.key < oldest->key) oldest = &e;
+    }
+    return oldest;
+  }
+  std::vector<Entry> entries_;
+};
+
 class Worker {
  public:
   Worker(const WorkerOptions& o, const config::RunConfig& cfg, const uavmec_RunInfo& info,
@@ -93,7 +160,11 @@ class Worker {
     terms_.resize(sim::kNumRewardTerms * replicas_);
     episode_ids_.resize(replicas_);
     peers_.resize(n);
-    for (int u = 0; u < n; ++u) peers_[u].centre = sim::SubAreaBounds(params_, u).Centre();
+    for (int u = 0; u < n; ++u) {
+      peers_[u].centre = sim::SubAreaBounds(params_, u).Centre();
+      peers_[u].pending.Reserve(2 * (params_.slots + 1), 2 * replicas_);
+      peers_[u].last.reserve(2 * replicas_);
+    }
   }
 
   int Run() {
@@ -176,8 +247,8 @@ class Worker {
  private:
   struct Peer {
     sim::Point centre{};
-    std::map<SlotKey, std::vector<double>> pending;  // received, not yet used
-    std::vector<double> last;                        // positions used at the last gather
+    PendingStates pending;     // received, not yet used
+    std::vector<double> last;  // positions used at the last gather
   };
 
   template <typename... A>
@@ -288,9 +359,9 @@ class Worker {
     const int64_t deadline = NowNs() + peer_timeout_;
     for (;;) {
       DrainStates();
-      for (const auto& [key, positions] : peers_[0].pending) {
-        if (key.second == 0 && !IsPlayed(key.first)) return key.first;
-      }
+      const auto next = peers_[0].pending.FirstWhere(
+          [this](const SlotKey& key) { return key.second == 0 && !IsPlayed(key.first); });
+      if (next) return next->first;
       ThrowIfStopped();
       if (NowNs() >= deadline) return own;
       state_reader_.WaitForData(kWaitSlice);
@@ -324,12 +395,7 @@ class Worker {
       if (IsStale(key)) return;
       Peer& peer = peers_[s.uav];
       const auto view = transport::View(s.positions);
-      peer.pending[key].assign(view.begin(), view.end());
-      // A peer runs ahead by one slot at most while it waits for us; more means it has moved on
-      // without us, and its oldest unused states only cost memory.
-      while (peer.pending.size() > static_cast<size_t>(2 * (params_.slots + 1))) {
-        peer.pending.erase(peer.pending.begin());
-      }
+      peer.pending.Put(key, view.begin(), view.size);
     });
   }
 
@@ -368,9 +434,7 @@ class Worker {
     int missing = n - 1;
     // What arrived for earlier slots (late or repeated) must not pass for a newer state below.
     for (Peer& peer : peers_) {
-      for (auto it = peer.pending.begin(); it != peer.pending.end();) {
-        it = IsStale(it->first) ? peer.pending.erase(it) : std::next(it);
-      }
+      peer.pending.EraseIf([this](const SlotKey& key) { return IsStale(key); });
     }
     const int64_t deadline = NowNs() + peer_timeout_;
     int64_t next_publish = NowNs() + kRepublishNs;
@@ -379,11 +443,10 @@ class Worker {
       for (int u = 0; u < n; ++u) {
         if (have[u]) continue;
         Peer& peer = peers_[u];
-        const auto it = peer.pending.find(want);
-        if (it != peer.pending.end()) {
-          peer.last = std::move(it->second);
+        if (const std::vector<double>* positions = peer.pending.Find(want)) {
+          peer.last.assign(positions->begin(), positions->end());
           SetPeerPositions(u, peer.last.data());
-          peer.pending.erase(peer.pending.begin(), std::next(it));
+          peer.pending.EraseThrough(want);
           have[u] = true;
           --missing;
         }
