@@ -1,6 +1,7 @@
 #include "rl/learner_core.h"
 
 #include <algorithm>
+#include <atomic>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -232,16 +233,20 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
   }
   std::vector<UpdateStats> stats(ready.size());
   const bool use_expert = algo_ == Algo::kDppoil;
-  auto run = [&](int worker) {
-    for (std::size_t i = worker; i < ready.size(); i += num_threads_) {
+  // Agents are handed out one at a time rather than dealt in advance: a thread that shares its
+  // core with something else (a pipelined rollout, a worker process) then does fewer of them.
+  // Each agent's update is deterministic on its own, so the result does not depend on who ran it.
+  std::atomic<std::size_t> next{0};
+  auto run = [&] {
+    for (std::size_t i = next++; i < ready.size(); i = next++) {
       const int a = ready[i];
       stats[i] = agents_[a]->Update(batches[i], use_expert ? expert_[a].get() : nullptr, alpha);
     }
   };
   const int threads = std::min<int>(num_threads_, static_cast<int>(ready.size()));
   std::vector<std::thread> pool;
-  for (int w = 1; w < threads; ++w) pool.emplace_back(run, w);
-  run(0);
+  for (int w = 1; w < threads; ++w) pool.emplace_back(run);
+  run();
   for (auto& th : pool) th.join();
   for (int a : ready) pending_[a].erase(pending_[a].begin(), pending_[a].begin() + per_agent);
   // A world episode is N UAV-episodes.
