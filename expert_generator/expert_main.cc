@@ -64,11 +64,12 @@ int RunExpert(const Options& o) {
   spdlog::info("uavmec_expert: run '{}' domain {}", o.run, o.domain);
   const auto info =
       uavmec::transport::WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
-  // The learner's E, groups and sync mode: the expert's episodes do not depend on them (a batch
-  // size only groups the same episodes), so they are not this process's to disagree with.
+  // The learner's E, groups and sync mode and lag: the expert's episodes do not depend on them (a
+  // batch size only groups the same episodes), so they are not this process's to disagree with.
   cfg.mutable_run()->set_replicas(static_cast<int>(info->replicas));
   cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
   cfg.mutable_run()->set_sync(info->sync_mode);
+  cfg.mutable_run()->set_sync_lag(static_cast<int>(info->sync_lag));
   uavmec::transport::CheckSameConfig(cfg, *info);
   // The buffer size is the learner's (gail is not part of the rollout config hash).
   const config::RunConfig learners = config::ParseConfig(info->config_text, "RunInfo.config_text");

@@ -150,6 +150,7 @@ class DdsLearner {
     info->replicas = cfg_.run().replicas();
     info->groups = cfg_.run().groups();
     info->sync_mode = cfg_.run().sync();
+    info->sync_lag = static_cast<std::uint32_t>(cfg_.run().sync_lag());
     const std::string text = config::ConfigToText(cfg_);
     if (text.size() >= sizeof info->config_text)
       throw std::runtime_error("config text exceeds the RunInfo bound");

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <thread>
 
@@ -118,12 +119,28 @@ int RunInProcess(const LearnerOptions& o) {
   play(next_batch++, &played);
   add(&played);
   while (core.episodes() < total) {
+    // The rollout thread's failure is carried to this thread, and the thread is joined on every
+    // path out of the update, so an exception ends the run with an error, not std::terminate.
+    std::exception_ptr rollout_error;
     std::thread rollout;
+    struct Joiner {
+      std::thread& t;
+      ~Joiner() {
+        if (t.joinable()) t.join();
+      }
+    } joiner{rollout};
     if (pipelined && core.episodes() + episodes_per_batch < total) {
-      rollout = std::thread([&, batch = next_batch++] { play(batch, &ahead); });
+      rollout = std::thread([&, batch = next_batch++] {
+        try {
+          play(batch, &ahead);
+        } catch (...) {
+          rollout_error = std::current_exception();
+        }
+      });
     }
     const auto stats = core.UpdateReady();
     if (rollout.joinable()) rollout.join();
+    if (rollout_error) std::rethrow_exception(rollout_error);
     for (int u = 0; u < params.num_uavs; ++u) {
       actors[u].ImportWeights(core.Weights(u));
       actor_versions[u] = core.version(u);

@@ -1,7 +1,7 @@
-#The rollout worker : one process per UAV of a world(a library so tests can link it).
+# The rollout worker: one process per UAV of a world.
 add_library(uavmec_worker_lib STATIC worker.cc)
-    target_include_directories(uavmec_worker_lib PUBLIC ${PROJECT_SOURCE_DIR})
-        target_link_libraries(uavmec_worker_lib PUBLIC uavmec_transport uavmec_rl uavmec_config)
+target_include_directories(uavmec_worker_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(uavmec_worker_lib PUBLIC uavmec_transport uavmec_rl uavmec_config)
 
-            add_executable(uavmec_worker worker_main.cc)
-                target_link_libraries(uavmec_worker PRIVATE uavmec_worker_lib CLI11::CLI11)
+add_executable(uavmec_worker worker_main.cc)
+target_link_libraries(uavmec_worker PRIVATE uavmec_worker_lib CLI11::CLI11)

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstring>
 #include <deque>
+#include <map>
 #include <optional>
 #include <set>
 #include <utility>
@@ -207,7 +208,8 @@ class Worker {
       if (sync_) {
         // Batch b is played with version max(0, b - sync_lag). The learner consumes batch v at
         // version v, so a (re)started worker, or one whose learner was replaced, plays batch v
-        // next, with version v (older weights are gone); otherwise the batch after the last.
+        // next, with version v (the learner keeps no older weights); otherwise the batch after
+        // the last.
         batch = version_;
         if (batches > 0) {
           const Wait w = WaitForVersion(std::max<int64_t>(0, played_batch_ + 1 - sync_lag_));
@@ -215,7 +217,7 @@ class Worker {
           if (w == Wait::kReady) batch = std::max(played_batch_ + 1, version_);
         }
       } else if (batches > 0) {
-        TakeWeights();
+        TakeNewestWeights();
         batch = version_;
       }
       const int64_t v = version_;
@@ -260,11 +262,11 @@ class Worker {
     if (logged_.insert(key).second) spdlog::warn("{} (logged once)", message);
   }
 
-  // Imports the newest valid weights of this uav, if newer than those in use (or whatever their
-  // version, with accept_any: a resumed learner may republish an older version); true if it did.
-  bool TakeWeights(bool accept_any = false) {
-    bool imported = false;
-    weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t&) {
+  // Takes every PolicyWeights sample of this uav that arrived into received_. Weights from a
+  // writer other than the one in use mean another learner took over (a resumed or restarted
+  // one): its versions replace the old learner's and new_learner_ is set.
+  void DrainWeights() {
+    weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
       if (w.uav != static_cast<uint32_t>(o_.uav)) return;
       const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
       if (!check.ok()) {
@@ -272,39 +274,48 @@ class Worker {
                 "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
         return;
       }
-      if (have_weights_ && !accept_any && static_cast<int64_t>(w.version) <= version_) {
-        // Kept: if this came from a learner that resumed at an older or equal version, the
-        // worker adopts it once it notices the new learner (see WaitForVersion).
-        stash_ = transport::ToWeights(w);
-        return;
+      if (info.publication_handle != learner_writer_) {
+        new_learner_ = learner_writer_ != 0;
+        learner_writer_ = info.publication_handle;
+        received_.clear();
       }
-      try {
-        actor_.ImportWeights(transport::ToWeights(w));
-      } catch (const std::invalid_argument& e) {
-        LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
-        return;
-      }
-      version_ = w.version;
-      have_weights_ = true;
-      imported = true;
-      stash_.reset();
+      received_.insert_or_assign(static_cast<int64_t>(w.version), transport::ToWeights(w));
+      // A sync worker needs the version after the one in use at most; the rest is history.
+      while (received_.size() > 3) received_.erase(received_.begin());
     });
-    if (accept_any && !imported && stash_) {
-      try {
-        actor_.ImportWeights(*stash_);
-        version_ = stash_->version;
-        imported = true;
-      } catch (const std::invalid_argument& e) {
-        LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
-      }
-      stash_.reset();
+  }
+
+  // Imports received_'s weights of `version` (if not those in use); false if their shape does not
+  // fit this worker's networks (logged, dropped).
+  bool Import(int64_t version) {
+    if (have_weights_ && version == version_) return true;
+    const auto it = received_.find(version);
+    try {
+      actor_.ImportWeights(it->second);
+    } catch (const std::invalid_argument& e) {
+      LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
+      received_.erase(it);
+      return false;
     }
-    return imported;
+    version_ = version;
+    have_weights_ = true;
+    return true;
+  }
+
+  // The newest weights received, if any could be imported.
+  bool ImportNewest() {
+    while (!received_.empty()) {
+      if (Import(received_.rbegin()->first)) return true;
+    }
+    return false;
   }
 
   void WaitForFirstWeights() {
     watch_.Rearm();
-    while (!TakeWeights()) {
+    for (;;) {
+      DrainWeights();
+      new_learner_ = false;  // the first learner seen is not a new one
+      if (ImportNewest()) break;
       ThrowIfStopped();
       watch_.Poll();
       if (watch_.SilentFor() > o_.learner_timeout_s) {
@@ -318,27 +329,38 @@ class Worker {
     Log("weights version {} imported", version_);
   }
 
-  // Sync mode: blocks until weights of at least `version` are imported (kReady). kFinished if
-  // the learner finished meanwhile. If another learner takes over meanwhile (resumed from a
-  // checkpoint that may predate this worker's last batch, so that batch is lost), returns with that
-  // learner's weights whatever their version: the caller replays the batch, which in sync mode is
-  // the same batch again (same episode ids, same sampling seed).
+  // Async mode: the newest weights, whenever they are newer (or from a new learner).
+  void TakeNewestWeights() {
+    DrainWeights();
+    if (!received_.empty() && (new_learner_ || received_.rbegin()->first > version_)) {
+      ImportNewest();
+    }
+    new_learner_ = false;
+  }
+
+  // Sync mode: blocks until the weights of version `version` (or the first one above it) are
+  // imported: kReady. The learner cannot publish two versions past the one this worker's last
+  // batch feeds, and the reader keeps two per uav, so the exact version is never skipped: that is
+  // what makes a sync run reproducible. kFinished if the learner finished meanwhile. kNewLearner
+  // if another learner took over (resumed from a checkpoint that may predate this worker's last
+  // batch, so that batch may be lost to it): its newest weights are imported, and the caller plays
+  // the batch that learner needs next.
   enum class Wait { kReady, kNewLearner, kFinished };
   Wait WaitForVersion(int64_t version) {
     watch_.Rearm();
-    // Against the learner the batch was played for: one that started in between may never have
-    // received it.
-    const int incarnation = batch_incarnation_;
-    bool restarted = false;
     for (;;) {
-      if (TakeWeights(restarted) && restarted) {
-        Log("a new learner took over at version {}; replaying", version_);
-        return Wait::kNewLearner;
+      DrainWeights();
+      if (new_learner_) {
+        new_learner_ = false;
+        if (ImportNewest()) {
+          Log("a new learner took over at version {}", version_);
+          return Wait::kNewLearner;
+        }
       }
-      if (version_ >= version) return Wait::kReady;
+      const auto it = received_.lower_bound(version);
+      if (it != received_.end() && Import(it->first)) return Wait::kReady;
       ThrowIfStopped();
       watch_.Poll();
-      restarted = restarted || watch_.incarnations() != incarnation;
       if (watch_.finished()) {
         Log("the learner finished; exiting");
         return Wait::kFinished;
@@ -492,7 +514,6 @@ class Worker {
   }
 
   void PlayBatch(int64_t first, int64_t version) {
-    batch_incarnation_ = watch_.incarnations();
     for (int r = 0; r < replicas_; ++r) episode_ids_[r] = first + r;
     episode_ = static_cast<uint32_t>(first);
     needed_slot_ = 0;
@@ -578,9 +599,11 @@ class Worker {
   int64_t version_ = 0;
   bool have_weights_ = false;
   int64_t played_batch_ = -1;
-  std::vector<char> have_;                 // Gather's "heard from peer u this slot"
-  std::optional<rl::ActorWeights> stash_;  // the newest weights not newer than those in use
-  int batch_incarnation_ = 0;  // LearnerWatch::incarnations() when the last batch started
+  std::vector<char> have_;  // Gather's "heard from peer u this slot"
+  // The current learner's weights for this uav by version (the newest few), and its writer.
+  std::map<int64_t, rl::ActorWeights> received_;
+  dds_instance_handle_t learner_writer_ = 0;
+  bool new_learner_ = false;  // weights from another writer arrived since the last wait
   uint64_t fragment_seq_ = 0;
   int64_t timeouts_ = 0;
   uint32_t episode_ = 0;
@@ -607,10 +630,11 @@ int RunWorker(const WorkerOptions& o) {
   spdlog::info("uavmec_worker: uav {} group {} replicas {} run '{}' domain {}", o.uav, o.group,
                cfg.run().replicas(), o.run, o.domain);
   const auto info = WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
-  // Groups and the sync mode are the learner's to choose (its --groups / --async): take them
-  // from RunInfo rather than fail on a config file that does not repeat them.
+  // Groups and the sync mode are the learner's to choose (its --groups / --async / --sync-lag):
+  // take them from RunInfo rather than fail on a config file that does not repeat them.
   cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
   cfg.mutable_run()->set_sync(info->sync_mode);
+  cfg.mutable_run()->set_sync_lag(static_cast<int>(info->sync_lag));
   CheckSameConfig(cfg, *info);
   if (o.uav < 0 || static_cast<uint32_t>(o.uav) >= info->num_uavs) {
     throw ExitError(kExitConfigMismatch, "--uav " + std::to_string(o.uav) + " is not below the " +

@@ -52,7 +52,11 @@ double SquaredNorm(Span<const Scalar> b) {
   double sum = 0.0;
   for (std::size_t i = 0; i < b.size(); i += kBlock) {
     const auto n = static_cast<Eigen::Index>(std::min(kBlock, b.size() - i));
-    sum += static_cast<double>(v.segment(static_cast<Eigen::Index>(i), n).squaredNorm());
+    const auto block = v.segment(static_cast<Eigen::Index>(i), n);
+    const double part = static_cast<double>(block.squaredNorm());
+    // A diverging gradient (|g| > ~1e19) overflows the float sum; double still holds it, so the
+    // clip scales it down instead of zeroing it.
+    sum += std::isfinite(part) ? part : block.template cast<double>().squaredNorm();
   }
   return sum;
 }

@@ -319,6 +319,18 @@ void LearnerCore::Restore(const checkpoint::Checkpoint& c) {
     throw std::invalid_argument("checkpoint: holds " + std::to_string(c.agents_size()) +
                                 " agents, this config has " + std::to_string(agents_.size()));
   }
+  // Sync mode consumes batch v at version v for every agent at once: agents at different
+  // versions (an async run's checkpoint) would never pass the barrier.
+  if (config_.run().sync()) {
+    for (const checkpoint::Agent& a : c.agents()) {
+      if (a.version() != c.agents(0).version()) {
+        throw std::invalid_argument("checkpoint: its agents are at different versions (" +
+                                    std::to_string(c.agents(0).version()) + " and " +
+                                    std::to_string(a.version()) +
+                                    "), which only an async run (run.sync false) can continue");
+      }
+    }
+  }
   for (int i = 0; i < c.agents_size(); ++i) {
     const checkpoint::Agent& in = c.agents(i);
     Agent& agent = *agents_[i];

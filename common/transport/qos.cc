@@ -86,8 +86,18 @@ Qos TrajectoryReaderQos() {
   return q;
 }
 
-Qos WeightsWriterQos() { return LatestValueWriter(); }
-Qos WeightsReaderQos() { return LatestValueReader(); }
+// Weights keep the two newest versions per uav (late joiners still get only the latest): a
+// pipelined sync worker needs version b while the learner may already have published b + 1.
+Qos WeightsWriterQos() {
+  Qos q = LatestValueWriter();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kWeightsDepth);
+  return q;
+}
+Qos WeightsReaderQos() {
+  Qos q = LatestValueReader();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kWeightsDepth);
+  return q;
+}
 
 Qos ExpertWriterQos() {
   Qos q = Reliable();

@@ -55,11 +55,13 @@ Qos TrajectoryWriterQos();
 // kLivelinessLease.
 Qos TrajectoryReaderQos();
 
+// PolicyWeights history per uav: the version in use and the one after it.
+inline constexpr int32_t kWeightsDepth = 2;
 // Reliable, transient-local with durability-service keep-last 1 (what a late joiner gets),
-// keep-last 1, and no autodispose on unregister: a dead learner's last weights stay readable
-// (NOT_ALIVE_NO_WRITERS) instead of being disposed.
+// keep-last kWeightsDepth, and no autodispose on unregister: a dead learner's last weights stay
+// readable (NOT_ALIVE_NO_WRITERS) instead of being disposed.
 Qos WeightsWriterQos();
-// Reliable, transient-local, keep-last 1.
+// Reliable, transient-local, keep-last kWeightsDepth.
 Qos WeightsReaderQos();
 
 // Reliable, keep-all, at most kExpertWriterMaxSamples unacknowledged; a write blocks up to

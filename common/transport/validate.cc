@@ -63,7 +63,8 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info) {
       .Dim("alloc_dim", info.alloc_dim, uavmec_kMaxAllocDim)
       .Dim("slots", info.slots, uavmec_kMaxSlots)
       .Dim("replicas", info.replicas, uavmec_kMaxReplicas)
-      .Dim("slots x replicas", uint64_t{info.slots} * info.replicas, uavmec_kMaxSteps);
+      .Dim("slots x replicas", uint64_t{info.slots} * info.replicas, uavmec_kMaxSteps)
+      .Below("sync_lag", info.sync_lag, 2);
   return c;
 }
 

@@ -425,7 +425,13 @@ TEST(QosTest, ProfilesCarryTheDesignedPolicies) {
   ASSERT_TRUE(dds_qget_durability_service(weights.get(), &cleanup, &history, &depth, &max_samples,
                                           &max_instances, &max_per_instance));
   EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
-  EXPECT_EQ(depth, 1);
+  EXPECT_EQ(depth, 1);  // a late joiner gets the latest weights only
+  // ...but a live reader holds two versions, so a sync worker can take exactly the one it needs.
+  for (const Qos& q : {WeightsWriterQos(), WeightsReaderQos()}) {
+    ASSERT_TRUE(dds_qget_history(q.get(), &history, &depth));
+    EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
+    EXPECT_EQ(depth, 2);
+  }
 
   const Qos trajectory = TrajectoryWriterQos();
   ASSERT_TRUE(dds_qget_history(trajectory.get(), &history, &depth));
