@@ -5,7 +5,8 @@
 //
 // Agents: one per UAV (the paper's default), or one shared by all UAVs with
 // network.share_parameters. An agent updates on run.groups x run.replicas episodes of each UAV it
-// serves, assembled in (version, group, uav) order so the result does not depend on arrival
+// serves, assembled in a fixed order (sync: the batch whose index is the agent's version, then
+// group and uav; async: oldest policy version first) so the result does not depend on arrival
 // order; agents update in parallel on a small thread pool (per-UAV networks are independent).
 // In sync mode (run.sync) no agent updates before every agent's batch is complete, so all UAVs'
 // versions advance together and a worker that was restarted catches up at the next barrier.
@@ -41,7 +42,7 @@ class LearnerCore {
   int alloc_dim() const { return alloc_dim_; }
 
   // Accepts a trajectory into its agent's pending batch, or drops it and returns the cause
-  // ("dims", "uav", "group", "stale", "future"), counted in drops(). Dimensions are checked here
+  // ("dims", "uav", "group", "stale", "future", "duplicate"), counted in drops(). Dimensions are checked here
   // too, so a caller that forgot to validate cannot corrupt a batch.
   std::string AddTrajectory(Trajectory trajectory);
   // Adds expert pairs to the agent of s.uav; returns a drop cause or "".

@@ -50,6 +50,9 @@ class Integration : public ::testing::Test {
     if (!HasFailure()) std::filesystem::remove_all(dir_);
   }
 
+ public:
+  const std::string& dir() const { return dir_; }
+
   // Writes a config (kSmall plus `run_extra` inside run { } and `scenario_extra` inside
   // scenario { }, which always has 10 slots) and returns its path.
   std::string Config(const std::string& run_extra, const std::string& scenario_extra = "",
@@ -156,27 +159,33 @@ TEST_F(Integration, DppoilFillsTheExpertBufferFromTheExpertGenerator) {
 
 // (b) kill -9 one worker mid-run and restart it: the run completes, and the restarted worker
 // catches up to the current weights (its trajectories keep being accepted to the end).
-TEST_F(Integration, KilledWorkerRestartsAndCatchesUp) {
-  const std::string cfg = Config("episodes: 160");
-  auto learner = Learner(cfg, "ppo");
-  auto workers = Workers(cfg);
-  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 5; }, 60s)) << learner->Log();
+void KillAndRestartWorker(Integration& t, const std::string& run_extra) {
+  const std::string cfg = t.Config("episodes: 160 " + run_extra);
+  auto learner = t.Learner(cfg, "ppo");
+  auto workers = t.Workers(cfg);
+  ASSERT_TRUE(WaitFor([&] { return t.MetricsRows() >= 5; }, 60s)) << learner->Log();
   workers[2]->Signal(SIGKILL);
   ASSERT_TRUE(workers[2]->Wait(5s).has_value());
-  const int version_at_kill = MetricsRows();
+  const int version_at_kill = t.MetricsRows();
   std::this_thread::sleep_for(1s);
-  workers[2] = Worker(2, 0, cfg, "_restarted");
-  ExpectExit(*learner, 0, 100s, "learner");
-  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
-  const auto s = Summary();
+  workers[2] = t.Worker(2, 0, cfg, "_restarted");
+  t.ExpectExit(*learner, 0, 100s, "learner");
+  for (auto& w : workers) t.ExpectExit(*w, 0, 20s, "worker");
+  const auto s = t.Summary();
   EXPECT_EQ(s["version"], 40);
   // Sync mode: every version needs every UAV's batch, so UAV 2's restarted worker delivered the
-  // batches of every version after the kill (it caught up), each accepted.
+  // batches of every version after the kill (it caught up), each accepted. With sync_lag 1 the
+  // killed worker may have sent one batch ahead, which the restarted one then repeats.
   for (const auto& sender : s["senders"]) {
     if (sender["uav"] == 2) {
-      EXPECT_GE(sender["accepted"].get<int>(), 40 - version_at_kill - 1) << s.dump();
+      EXPECT_GE(sender["accepted"].get<int>(), 40 - version_at_kill - 2) << s.dump();
     }
   }
+}
+
+TEST_F(Integration, KilledWorkerRestartsAndCatchesUp) { KillAndRestartWorker(*this, ""); }
+TEST_F(Integration, KilledWorkerRestartsAndCatchesUpWhenPipelined) {
+  KillAndRestartWorker(*this, "sync_lag: 1");
 }
 
 const checkpoint::Network& NetworkNamed(const checkpoint::Agent& agent, const std::string& name) {
@@ -189,14 +198,14 @@ const checkpoint::Network& NetworkNamed(const checkpoint::Agent& agent, const st
 
 // (c) SIGTERM the learner, start it again with --resume: version, Adam moments and normalisers
 // continue from the checkpoint.
-TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
-  const std::string cfg = Config("episodes: 80");
-  const std::string out = dir_ + "/run";
-  auto learner = Learner(cfg, "ppo");
-  auto workers = Workers(cfg);
-  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 6; }, 60s)) << learner->Log();
+void ResumeLearner(Integration& t, const std::string& run_extra) {
+  const std::string cfg = t.Config("episodes: 80 " + run_extra);
+  const std::string out = t.dir() + "/run";
+  auto learner = t.Learner(cfg, "ppo");
+  auto workers = t.Workers(cfg);
+  ASSERT_TRUE(WaitFor([&] { return t.MetricsRows() >= 6; }, 60s)) << learner->Log();
   learner->Signal(SIGTERM);
-  ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
+  t.ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
   const checkpoint::Checkpoint at_stop = rl::ReadCheckpointFile(out + "/latest.ckpt");
   const std::int64_t v = at_stop.version();
   ASSERT_GE(v, 6);
@@ -209,9 +218,9 @@ TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
   EXPECT_LE(flight_steps_at_stop, v * 10 * 4);
   EXPECT_DOUBLE_EQ(at_stop.agents(1).obs_stats().count(), v * 4 * 10);
 
-  auto resumed = Learner(cfg, "ppo", {"--resume", out});
-  ExpectExit(*resumed, 0, 90s, "resumed learner");
-  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  auto resumed = t.Learner(cfg, "ppo", {"--resume", out});
+  t.ExpectExit(*resumed, 0, 90s, "resumed learner");
+  for (auto& w : workers) t.ExpectExit(*w, 0, 20s, "worker");
   const checkpoint::Checkpoint end = rl::ReadCheckpointFile(out + "/latest.ckpt");
   EXPECT_EQ(end.version(), 20);
   // Had the optimiser or the normaliser restarted, these would count only the resumed updates.
@@ -220,8 +229,11 @@ TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) {
   EXPECT_GE(NetworkNamed(end.agents(1), "flight").adam().step(), flight_steps_at_stop + (20 - v));
   EXPECT_DOUBLE_EQ(end.agents(1).obs_stats().count(), 20 * 4 * 10);
   EXPECT_EQ(end.counters().episodes(), 80);
-  EXPECT_EQ(MetricsRows(), 20);  // the resumed learner appended to the same metrics.csv
+  EXPECT_EQ(t.MetricsRows(), 20);  // the resumed learner appended to the same metrics.csv
 }
+
+TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) { ResumeLearner(*this, ""); }
+TEST_F(Integration, LearnerResumesWhenPipelined) { ResumeLearner(*this, "sync_lag: 1"); }
 
 std::string WeightsHash(const std::string& ckpt_path) {
   const checkpoint::Checkpoint c = rl::ReadCheckpointFile(ckpt_path);

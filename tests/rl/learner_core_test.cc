@@ -92,6 +92,32 @@ TEST(LearnerCore, PipelinedSyncConsumesBatchesByIndex) {
   for (int u = 0; u < 4; ++u) EXPECT_EQ(a.Weights(u).flight, b.Weights(u).flight);
 }
 
+// With two worlds, batch 1 of one world can be in before batch 0 of the other, all played with
+// version 0: counting pending trajectories would take world 0's batches 0 and 1 as an update.
+TEST(LearnerCore, PipelinedSyncWaitsForEveryWorldOfTheBatch) {
+  const config::RunConfig cfg = SmallConfig("run { sync_lag: 1 groups: 2 }");
+  LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
+  const auto b0g0 = Rollout(a, 0, 0), b0g1 = Rollout(a, 0, 1), b1g0 = Rollout(a, 1, 0),
+             b1g1 = Rollout(a, 1, 1);
+  for (const auto* batch : {&b0g0, &b1g0, &b1g1}) {
+    for (const auto& t : *batch) EXPECT_EQ(a.AddTrajectory(t), "");
+  }
+  EXPECT_TRUE(a.UpdateReady().empty());  // batch 0 of world 1 is missing
+  for (const auto& t : b0g1) EXPECT_EQ(a.AddTrajectory(t), "");
+  ASSERT_EQ(a.UpdateReady().size(), 4u);
+  ASSERT_EQ(a.UpdateReady().size(), 4u);
+  EXPECT_EQ(a.version(0), 2);
+  for (const auto* batch : {&b0g0, &b0g1}) {
+    for (const auto& t : *batch) b.AddTrajectory(t);
+  }
+  ASSERT_EQ(b.UpdateReady().size(), 4u);
+  for (const auto* batch : {&b1g0, &b1g1}) {
+    for (const auto& t : *batch) b.AddTrajectory(t);
+  }
+  ASSERT_EQ(b.UpdateReady().size(), 4u);
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(a.Weights(u).alloc, b.Weights(u).alloc);
+}
+
 TEST(LearnerCore, DropsBadTrajectoriesByCause) {
   LearnerCore core(SmallConfig("ppo { max_policy_lag: 1 }"), Algo::kPpo);
   auto batch = Rollout(core, 0);
