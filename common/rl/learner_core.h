@@ -42,8 +42,8 @@ class LearnerCore {
   int alloc_dim() const { return alloc_dim_; }
 
   // Accepts a trajectory into its agent's pending batch, or drops it and returns the cause
-  // ("dims", "uav", "group", "stale", "future", "duplicate"), counted in drops(). Dimensions are checked here
-  // too, so a caller that forgot to validate cannot corrupt a batch.
+  // ("dims", "uav", "group", "stale", "future", "duplicate"), counted in drops(). Dimensions are
+  // checked here too, so a caller that forgot to validate cannot corrupt a batch.
   std::string AddTrajectory(Trajectory trajectory);
   // Adds expert pairs to the agent of s.uav; returns a drop cause or "".
   std::string AddExpertSamples(const ExpertSamples& s);
