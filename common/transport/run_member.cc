@@ -160,10 +160,6 @@ LearnerWatch::LearnerWatch(const RunSession& session)
 void LearnerWatch::Poll() {
   reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
     last_heard_ns_ = NowNs();
-    if (learner_id_ != s.process_id) {
-      if (!learner_id_.empty()) ++incarnations_;
-      learner_id_ = s.process_id;
-    }
     if (s.finished) finished_ = true;
     expert_full_ = s.expert_full;
   });

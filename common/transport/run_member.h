@@ -65,8 +65,6 @@ class LearnerWatch {
   void Poll();
   bool finished() const { return finished_; }
   bool expert_full() const { return expert_full_; }
-  // How many times a learner with a new process id took over (a resumed or restarted learner).
-  int incarnations() const { return incarnations_; }
   // Seconds since a status was last taken (or since construction / the last Rearm).
   double SilentFor() const;
   // Restarts the silence clock: a wait that begins now gives the learner the full timeout even
@@ -78,8 +76,6 @@ class LearnerWatch {
   int64_t last_heard_ns_;
   bool finished_ = false;
   bool expert_full_ = false;
-  std::string learner_id_;
-  int incarnations_ = 0;
 };
 
 }  // namespace uavmec::transport
