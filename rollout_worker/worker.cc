@@ -285,10 +285,11 @@ class Worker {
     });
   }
 
-  // Imports received_'s weights of `version` (if not those in use); false if their shape does not
-  // fit this worker's networks (logged, dropped).
-  bool Import(int64_t version) {
-    if (have_weights_ && version == version_) return true;
+  // Imports received_'s weights of `version` (if not those in use, unless `force`: a new
+  // learner's weights replace ours even at the same version); false if their shape does not fit
+  // this worker's networks (logged, dropped).
+  bool Import(int64_t version, bool force = false) {
+    if (have_weights_ && version == version_ && !force) return true;
     const auto it = received_.find(version);
     try {
       actor_.ImportWeights(it->second);
@@ -305,7 +306,7 @@ class Worker {
   // The newest weights received, if any could be imported.
   bool ImportNewest() {
     while (!received_.empty()) {
-      if (Import(received_.rbegin()->first)) return true;
+      if (Import(received_.rbegin()->first, /*force=*/true)) return true;
     }
     return false;
   }
