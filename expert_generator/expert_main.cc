@@ -1,5 +1,5 @@
 // uavmec_expert: runs the heuristic Expert on whole in-process worlds and publishes its
-// (o, a1, a2) samples per UAV to the learner until the learner's expert buffer is full.
+// (o, flight, alloc) samples per UAV to the learner until the learner's expert buffer is full.
 // Exit codes as uavmec_worker's: 0 done, 2 error, 3 config mismatch, 4 learner gone.
 #include <spdlog/spdlog.h>
 
@@ -46,10 +46,10 @@ uavmec::rl::ExpertSamples Slice(const uavmec::rl::ExpertSamples& all, int begin,
   s.alloc_dim = all.alloc_dim;
   s.obs.assign(all.obs.begin() + static_cast<size_t>(begin) * all.obs_dim,
                all.obs.begin() + static_cast<size_t>(begin + count) * all.obs_dim);
-  s.a1.assign(all.a1.begin() + static_cast<size_t>(begin) * all.flight_dim,
-              all.a1.begin() + static_cast<size_t>(begin + count) * all.flight_dim);
-  s.a2.assign(all.a2.begin() + static_cast<size_t>(begin) * all.alloc_dim,
-              all.a2.begin() + static_cast<size_t>(begin + count) * all.alloc_dim);
+  s.flight.assign(all.flight.begin() + static_cast<size_t>(begin) * all.flight_dim,
+                  all.flight.begin() + static_cast<size_t>(begin + count) * all.flight_dim);
+  s.alloc.assign(all.alloc.begin() + static_cast<size_t>(begin) * all.alloc_dim,
+                 all.alloc.begin() + static_cast<size_t>(begin + count) * all.alloc_dim);
   return s;
 }
 

@@ -40,7 +40,7 @@ class DdsLearner {
       : o_(o),
         cfg_(o.config),
         params_(config::ToSimParams(cfg_)),
-        core_(cfg_, o.algo, o.threads),
+        core_(cfg_, o.threads),
         session_(cfg_.run().name(), o.domain),
         run_info_writer_(session_.publisher()),
         weights_writer_(session_.publisher()),
@@ -56,8 +56,8 @@ class DdsLearner {
       Log("resumed at %lld episodes, version %lld", static_cast<long long>(core_.episodes()),
           static_cast<long long>(core_.min_version()));
     }
-    metrics_ =
-        std::make_unique<rl::MetricsWriter>(o_.out_dir + "/metrics.csv", !o_.resume_dir.empty());
+    metrics_ = std::make_unique<rl::MetricsWriter>(
+        o_.out_dir + "/metrics.csv", !o_.resume_dir.empty(), core_.algorithm().MetricNames());
     PublishRunInfo();
     for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
     start_ = std::chrono::steady_clock::now();

@@ -59,8 +59,8 @@ int Run(int argc, char** argv) {
     // Every UAV's actor comes out of one restored learner core, which checks the shapes.
     const auto ckpt = uavmec::rl::ReadCheckpointFile(checkpoint_path);
     config = ckpt.config();
-    auto core =
-        std::make_shared<uavmec::rl::LearnerCore>(config, uavmec::rl::ParseAlgo(ckpt.algo()), 1);
+    config = uavmec::rl::WithAlgorithm(config, ckpt.algo());
+    auto core = std::make_shared<uavmec::rl::LearnerCore>(config, 1);
     core->Restore(ckpt);
     policy = std::string(ckpt.algo()) + " v" + std::to_string(ckpt.version());
     make_policy =

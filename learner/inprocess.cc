@@ -24,7 +24,7 @@ int RunInProcess(const LearnerOptions& o) {
   std::filesystem::create_directories(o.out_dir);
   const std::string ckpt_path = o.out_dir + "/latest.ckpt";
 
-  rl::LearnerCore core(cfg, o.algo, o.threads);
+  rl::LearnerCore core(cfg, o.threads);
   if (!o.resume_dir.empty()) {
     core.Restore(rl::ReadCheckpointFile(o.resume_dir + "/latest.ckpt"));
     if (!o.quiet) {
@@ -55,7 +55,8 @@ int RunInProcess(const LearnerOptions& o) {
     actor_versions[u] = core.version(u);
     recorders.emplace_back(u, replicas, params.slots, params.ObsDim(), params.AllocDim());
   }
-  rl::MetricsWriter metrics(o.out_dir + "/metrics.csv", !o.resume_dir.empty());
+  rl::MetricsWriter metrics(o.out_dir + "/metrics.csv", !o.resume_dir.empty(),
+                            core.algorithm().MetricNames());
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start;
   const std::int64_t start_episodes = core.episodes();

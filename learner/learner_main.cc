@@ -12,8 +12,8 @@
 namespace {
 
 int Run(int argc, char** argv) {
-  CLI::App app{"uavmec_learner: DPPOIL / PPO learner for UAV-assisted MEC"};
-  std::string algo = "dppoil", config_path, out_dir = "runs/latest", resume_dir;
+  CLI::App app{"uavmec_learner: DPPOIL / PPO / MAPPO learner for UAV-assisted MEC"};
+  std::string algo, config_path, out_dir = "runs/latest", resume_dir;
   std::int64_t episodes = 0;
   std::uint64_t seed = 0;
   int replicas = 0, threads = 2, domain = 0, groups = 0, sync_lag = -1;
@@ -21,9 +21,8 @@ int Run(int argc, char** argv) {
   bool async = false;
   bool inprocess = false, print_config = false, quiet = false;
   app.add_flag("--inprocess", inprocess, "Run worlds, Expert and learner in this process (no DDS)");
-  app.add_option("--algo", algo, "Algorithm: dppoil or ppo")
-      ->check(CLI::IsMember({"dppoil", "ppo"}))
-      ->capture_default_str();
+  app.add_option("--algo", algo, "Algorithm (overrides run.algorithm, default dppoil)")
+      ->check(CLI::IsMember(uavmec::rl::AlgorithmNames()));
   app.add_option("--config", config_path,
                  "Run config (protobuf text format); defaults to MODEL.md's");
   app.add_option("--episodes", episodes, "Training episodes (overrides run.episodes)")
@@ -55,12 +54,15 @@ int Run(int argc, char** argv) {
 
   uavmec::config::RunConfig config;
   if (!resume_dir.empty()) {
-    config = uavmec::rl::ReadCheckpointFile(resume_dir + "/latest.ckpt").config();
+    const auto ckpt = uavmec::rl::ReadCheckpointFile(resume_dir + "/latest.ckpt");
+    // The checkpoint's algorithm, also for checkpoints written before run.algorithm existed.
+    config = uavmec::rl::WithAlgorithm(ckpt.config(), ckpt.algo());
   } else if (!config_path.empty()) {
     config = uavmec::config::LoadConfigFile(config_path);
   } else {
     config = uavmec::config::DefaultConfig();
   }
+  if (!algo.empty()) config = uavmec::rl::WithAlgorithm(config, algo);
   if (episodes > 0) config.mutable_run()->set_episodes(episodes);
   if (app.count("--seed")) config.mutable_run()->set_seed(seed);
   if (replicas > 0) config.mutable_run()->set_replicas(replicas);
@@ -75,7 +77,6 @@ int Run(int argc, char** argv) {
   }
   uavmec::learner::LearnerOptions o;
   o.config = config;
-  o.algo = uavmec::rl::ParseAlgo(algo);
   o.out_dir = out_dir;
   o.resume_dir = resume_dir;
   o.quiet = quiet;

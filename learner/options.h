@@ -10,10 +10,9 @@
 namespace uavmec::learner {
 
 struct LearnerOptions {
-  config::RunConfig config;  // run.* overrides already applied
-  rl::Algo algo = rl::Algo::kDppoil;
-  std::string out_dir;     // metrics.csv and latest.ckpt go here
-  std::string resume_dir;  // continue from resume_dir/latest.ckpt when set
+  config::RunConfig config;  // run.* overrides (the algorithm too) already applied
+  std::string out_dir;       // metrics.csv and latest.ckpt go here
+  std::string resume_dir;    // continue from resume_dir/latest.ckpt when set
   bool quiet = false;
   int threads = 2;  // for the per-UAV updates
   int domain = 0;   // DDS domain id (DDS mode only)

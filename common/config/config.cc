@@ -246,6 +246,9 @@ RunConfig RolloutPart(const RunConfig& c) {
   RunConfig r = c;
   r.clear_ppo();
   r.clear_gail();
+  r.clear_mappo();
+  // Every algorithm so far plays the same actor, so workers need not know which one learns.
+  r.mutable_run()->clear_algorithm();
   r.mutable_run()->clear_episodes();
   r.mutable_run()->clear_name();
   r.mutable_run()->clear_checkpoint_every_updates();

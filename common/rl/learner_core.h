@@ -1,15 +1,21 @@
 // The learning core of the learner process: takes trajectory batches and expert samples (plain
-// structs that mirror the DDS types), runs the DPPOIL or PPO update of each agent once its batch
-// is complete, and hands out versioned actor weights. It knows nothing of DDS: the learner
+// structs that mirror the DDS types), runs the run's algorithm (algorithm.h) on each round of
+// complete batches, and hands out versioned actor weights. It knows nothing of DDS: the learner
 // process feeds it from topics, the in-process driver and the tests feed it directly.
 //
+// What the core owns, the same for every algorithm:
+// - admission: a trajectory's sender, dimensions and policy version are checked, and it is
+//   dropped with a cause ("uav", "group", "dims", "future", "stale", "duplicate") or kept;
+// - batch order: an agent updates on run.groups x run.replicas episodes of each UAV it serves,
+//   assembled in a fixed order (sync: the batch whose index is the agent's version, then group
+//   and uav; async: oldest policy version first) so the result does not depend on arrival order;
+// - the sync barrier (run.sync): no agent updates before every agent's batch is complete, so all
+//   UAVs' versions advance together and a restarted worker catches up at the next barrier; an
+//   algorithm that joins worlds (MAPPO) updates every agent together in async mode too, on whole
+//   worlds only;
+// - versions, counters, drops and the thread fan-out of the agents' updates.
 // Agents: one per UAV (the paper's default), or one shared by all UAVs with
-// network.share_parameters. An agent updates on run.groups x run.replicas episodes of each UAV it
-// serves, assembled in a fixed order (sync: the batch whose index is the agent's version, then
-// group and uav; async: oldest policy version first) so the result does not depend on arrival
-// order; agents update in parallel on a small thread pool (per-UAV networks are independent).
-// In sync mode (run.sync) no agent updates before every agent's batch is complete, so all UAVs'
-// versions advance together and a worker that was restarted catches up at the next barrier.
+// network.share_parameters.
 #pragma once
 
 #include <cstdint>
@@ -18,28 +24,27 @@
 #include <string>
 #include <vector>
 
+#include "base/rng.h"
 #include "checkpoint.pb.h"
 #include "config.pb.h"
-#include "rl/agent.h"
-#include "rl/expert_buffer.h"
+#include "rl/algorithm.h"
 #include "rl/trajectory.h"
 
 namespace uavmec::rl {
 
-enum class Algo { kPpo, kDppoil };
-Algo ParseAlgo(const std::string& name);  // "ppo" | "dppoil"; throws std::invalid_argument
-const char* AlgoName(Algo algo);
-
 class LearnerCore {
  public:
-  LearnerCore(const config::RunConfig& config, Algo algo, int num_threads = 2);
+  // The algorithm is the config's run.algorithm.
+  explicit LearnerCore(const config::RunConfig& config, int num_threads = 2);
   ~LearnerCore();
 
   const config::RunConfig& config() const { return config_; }
-  Algo algo() const { return algo_; }
-  int num_uavs() const { return num_uavs_; }
-  int obs_dim() const { return obs_dim_; }
-  int alloc_dim() const { return alloc_dim_; }
+  std::string algorithm_name() const { return AlgorithmName(config_.run().algorithm()); }
+  const Algorithm& algorithm() const { return *algorithm_; }
+  Algorithm& algorithm() { return *algorithm_; }
+  int num_uavs() const { return layout_.num_uavs; }
+  int obs_dim() const { return layout_.obs_dim; }
+  int alloc_dim() const { return layout_.alloc_dim; }
 
   // Accepts a trajectory into its agent's pending batch, or drops it and returns the cause
   // ("dims", "uav", "group", "stale", "future", "duplicate"), counted in drops(). Dimensions are
@@ -47,20 +52,18 @@ class LearnerCore {
   std::string AddTrajectory(Trajectory trajectory);
   // Adds expert pairs to the agent of s.uav; returns a drop cause or "".
   std::string AddExpertSamples(const ExpertSamples& s);
-  bool ExpertBufferFull() const;  // every agent's buffer
-  bool NeedsExpert() const { return algo_ == Algo::kDppoil; }
+  bool NeedsExpert() const { return algorithm_->needs_expert(); }
+  bool ExpertBufferFull() const { return algorithm_->expert_ready(); }
 
-  // Runs the update of every agent whose batch is complete. Returns the stats of those updated
-  // (empty when none was ready).
+  // Runs the update of every agent whose batch is complete (all at once in sync mode or for an
+  // algorithm that joins worlds). Returns the stats of those updated, in agent order (empty when
+  // none was ready).
   std::vector<UpdateStats> UpdateReady();
 
   // Current weights for `uav` (with sharing, the shared agent's, under that uav).
   ActorWeights Weights(int uav) const;
-  std::int64_t version(int uav) const;
+  std::int64_t version(int uav) const { return versions_.at(layout_.AgentOf(uav)); }
   std::int64_t min_version() const;
-
-  // The intrinsic-reward scale at the current point of training (MODEL.md section 8 schedule).
-  double CurrentAlpha() const;
 
   std::int64_t episodes() const { return episodes_; }
   std::int64_t env_steps() const { return env_steps_; }
@@ -77,16 +80,17 @@ class LearnerCore {
   void Restore(const checkpoint::Checkpoint& ckpt);
 
  private:
-  int AgentOf(int uav) const { return share_ ? 0 : uav; }
+  // The agents that update now, with their batch at the front of pending_ (empty: none).
+  std::vector<int> SelectRound();
+  std::vector<int> SelectWholeWorlds();
+  void RunParallel(int count, const std::function<void(int)>& task) const;
 
   config::RunConfig config_;
-  Algo algo_;
-  int num_uavs_, obs_dim_, alloc_dim_, steps_, replicas_, groups_;
-  bool share_;
+  AgentLayout layout_;
   int num_threads_;
-  std::vector<std::unique_ptr<Agent>> agents_;
-  std::vector<std::unique_ptr<ExpertBuffer>> expert_;
+  std::unique_ptr<Algorithm> algorithm_;
   std::vector<std::vector<Trajectory>> pending_;  // per agent
+  std::vector<std::int64_t> versions_;            // per agent: weights published so far
   // World episodes are UAV-episodes / N, counted in UAV-episodes so that agents updating in
   // different calls (async) never lose a fraction.
   std::int64_t uav_episodes_ = 0, episodes_ = 0, env_steps_ = 0, updates_ = 0;
@@ -94,5 +98,9 @@ class LearnerCore {
   std::vector<double> last_episode_means_;
   Rng rng_;
 };
+
+// `config` with run.algorithm set from its name ("ppo", ...); throws std::invalid_argument on an
+// unknown name.
+config::RunConfig WithAlgorithm(config::RunConfig config, const std::string& name);
 
 }  // namespace uavmec::rl

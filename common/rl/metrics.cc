@@ -4,44 +4,25 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace uavmec::rl {
 namespace {
-constexpr const char* kHeader =
+constexpr const char* kRunColumns =
     "update,version,episodes,env_steps,wall_s,episodes_per_s,return,offloads,violations,"
-    "F_total,T_total,E_move,E_comp,E_total,policy_loss_flight,policy_loss_alloc,value_loss,"
-    "entropy_flight,entropy_alloc,approx_kl_flight,approx_kl_alloc,clip_fraction_flight,"
-    "clip_fraction_alloc,explained_variance,grad_norm_flight,grad_norm_alloc,grad_norm_critic,"
-    "disc_loss,disc_accuracy,disc_expert_d,disc_agent_d,intrinsic_reward,alpha,drops\n";
+    "F_total,T_total,E_move,E_comp,E_total";
 }
 
 UpdateStats AverageStats(const std::vector<UpdateStats>& stats) {
   UpdateStats m;
   if (stats.empty()) return m;
   const double k = 1.0 / static_cast<double>(stats.size());
-  for (const auto& s : stats) {
-    m.policy_loss_flight += k * s.policy_loss_flight;
-    m.policy_loss_alloc += k * s.policy_loss_alloc;
-    m.value_loss += k * s.value_loss;
-    m.entropy_flight += k * s.entropy_flight;
-    m.entropy_alloc += k * s.entropy_alloc;
-    m.approx_kl_flight += k * s.approx_kl_flight;
-    m.approx_kl_alloc += k * s.approx_kl_alloc;
-    m.clip_fraction_flight += k * s.clip_fraction_flight;
-    m.clip_fraction_alloc += k * s.clip_fraction_alloc;
-    m.explained_variance += k * s.explained_variance;
-    m.grad_norm_flight += k * s.grad_norm_flight;
-    m.grad_norm_alloc += k * s.grad_norm_alloc;
-    m.grad_norm_critic += k * s.grad_norm_critic;
-    m.disc_loss += k * s.disc_loss;
-    m.disc_accuracy += k * s.disc_accuracy;
-    m.disc_expert_d += k * s.disc_expert_d;
-    m.disc_agent_d += k * s.disc_agent_d;
-    m.intrinsic_reward += k * s.intrinsic_reward;
-    m.extrinsic_reward += k * s.extrinsic_reward;
-    m.alpha = s.alpha;
-    m.samples += s.samples;
+  for (const auto& [name, value] : stats.front().values()) {
+    double sum = 0;
+    for (const auto& s : stats) sum += k * s.Get(name);
+    m.Set(name, sum);
   }
+  for (const auto& s : stats) m.samples += s.samples;
   return m;
 }
 
@@ -60,12 +41,18 @@ RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateS
   return m;
 }
 
-MetricsWriter::MetricsWriter(const std::string& path, bool append) {
+MetricsWriter::MetricsWriter(const std::string& path, bool append,
+                             std::vector<std::string> algorithm_columns)
+    : algorithm_columns_(std::move(algorithm_columns)) {
   struct stat st;
   const bool exists = ::stat(path.c_str(), &st) == 0 && st.st_size > 0;
   file_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!file_) throw std::runtime_error("cannot open metrics file " + path);
-  if (!append || !exists) std::fputs(kHeader, file_);
+  if (!append || !exists) {
+    std::fputs(kRunColumns, file_);
+    for (const auto& c : algorithm_columns_) std::fprintf(file_, ",%s", c.c_str());
+    std::fputs(",drops\n", file_);
+  }
   std::fflush(file_);
 }
 
@@ -73,36 +60,39 @@ MetricsWriter::~MetricsWriter() { std::fclose(file_); }
 
 void MetricsWriter::Write(const RoundMetrics& m) {
   const auto& e = m.episode_means;
-  const UpdateStats& s = m.mean_stats;
-  std::fprintf(file_,
-               "%lld,%lld,%lld,%lld,%.3f,%.3f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
-               "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
-               "%.6g,%lld\n",
+  std::fprintf(file_, "%lld,%lld,%lld,%lld,%.3f,%.3f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g",
                static_cast<long long>(m.update), static_cast<long long>(m.version),
                static_cast<long long>(m.episodes), static_cast<long long>(m.env_steps), m.wall_s,
                m.episodes_per_s, e[kExtrinsicReturn], e[kOffloads], e[kViolations],
                e[kFairnessTotal], e[kDelayTotal], e[kEnergyMove], e[kEnergyComp],
-               e[kEnergyMove] + e[kEnergyComp], s.policy_loss_flight, s.policy_loss_alloc,
-               s.value_loss, s.entropy_flight, s.entropy_alloc, s.approx_kl_flight,
-               s.approx_kl_alloc, s.clip_fraction_flight, s.clip_fraction_alloc,
-               s.explained_variance, s.grad_norm_flight, s.grad_norm_alloc, s.grad_norm_critic,
-               s.disc_loss, s.disc_accuracy, s.disc_expert_d, s.disc_agent_d, s.intrinsic_reward,
-               s.alpha, static_cast<long long>(m.drops));
+               e[kEnergyMove] + e[kEnergyComp]);
+  for (const auto& c : algorithm_columns_) {
+    std::fprintf(file_, ",%.6g", m.mean_stats.Has(c) ? m.mean_stats.Get(c) : 0.0);
+  }
+  std::fprintf(file_, ",%lld\n", static_cast<long long>(m.drops));
   std::fflush(file_);
 }
 
 std::string ProgressLine(const RoundMetrics& m, std::int64_t total_episodes) {
   char buf[320];
   const auto& e = m.episode_means;
-  std::snprintf(buf, sizeof buf,
-                "episodes %lld/%lld  %.1f ep/s  v%lld  return %.1f  offloads %.1f  viol %.1f  "
-                "vloss %.3g  kl %.3g/%.3g  ent %.2f/%.2f  D-acc %.2f  alpha %.2f  drops %lld",
-                static_cast<long long>(m.episodes), static_cast<long long>(total_episodes),
-                m.episodes_per_s, static_cast<long long>(m.version), e[kExtrinsicReturn],
-                e[kOffloads], e[kViolations], m.mean_stats.value_loss,
-                m.mean_stats.approx_kl_flight, m.mean_stats.approx_kl_alloc,
-                m.mean_stats.entropy_flight, m.mean_stats.entropy_alloc, m.mean_stats.disc_accuracy,
-                m.mean_stats.alpha, static_cast<long long>(m.drops));
+  const UpdateStats& s = m.mean_stats;
+  auto figure = [&s](const char* name) { return s.Has(name) ? s.Get(name) : 0.0; };
+  int n = std::snprintf(
+      buf, sizeof buf,
+      "episodes %lld/%lld  %.1f ep/s  v%lld  return %.1f  offloads %.1f  viol %.1f  vloss %.3g  "
+      "kl %.3g/%.3g  ent %.2f/%.2f",
+      static_cast<long long>(m.episodes), static_cast<long long>(total_episodes), m.episodes_per_s,
+      static_cast<long long>(m.version), e[kExtrinsicReturn], e[kOffloads], e[kViolations],
+      figure("value_loss"), figure("approx_kl_flight"), figure("approx_kl_alloc"),
+      figure("entropy_flight"), figure("entropy_alloc"));
+  if (s.Has("disc_accuracy") && n > 0 && n < static_cast<int>(sizeof buf)) {
+    n += std::snprintf(buf + n, sizeof buf - n, "  D-acc %.2f  alpha %.2f", figure("disc_accuracy"),
+                       figure("alpha"));
+  }
+  if (n > 0 && n < static_cast<int>(sizeof buf)) {
+    std::snprintf(buf + n, sizeof buf - n, "  drops %lld", static_cast<long long>(m.drops));
+  }
   return buf;
 }
 

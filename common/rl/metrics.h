@@ -1,5 +1,6 @@
 // Metrics of a learning run: one CSV row per update round (the in-process driver and the DDS
-// learner write the same columns), and a one-line progress summary for the terminal.
+// learner write the same columns: the run's figures, then the algorithm's own columns, then the
+// drops), and a one-line progress summary for the terminal.
 #pragma once
 
 #include <cstdio>
@@ -18,7 +19,7 @@ struct RoundMetrics {
   std::int64_t drops = 0;
 };
 
-// Averages the per-agent stats of one round.
+// Averages the per-agent stats of one round, figure by figure; samples are summed.
 UpdateStats AverageStats(const std::vector<UpdateStats>& stats);
 
 // The row of the round `core` just finished: `stats` are its agents' update stats, wall_s the
@@ -28,8 +29,9 @@ RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateS
 
 class MetricsWriter {
  public:
-  // Creates (or, with append, continues) path; throws std::runtime_error naming it on failure.
-  MetricsWriter(const std::string& path, bool append);
+  // Creates (or, with append, continues) path with the algorithm's columns after the run's;
+  // throws std::runtime_error naming it on failure.
+  MetricsWriter(const std::string& path, bool append, std::vector<std::string> algorithm_columns);
   ~MetricsWriter();
   MetricsWriter(const MetricsWriter&) = delete;
   MetricsWriter& operator=(const MetricsWriter&) = delete;
@@ -38,6 +40,7 @@ class MetricsWriter {
 
  private:
   std::FILE* file_;
+  std::vector<std::string> algorithm_columns_;
 };
 
 std::string ProgressLine(const RoundMetrics& m, std::int64_t total_episodes);

@@ -6,11 +6,27 @@
 
 namespace uavmec::rl {
 
-TrajectoryRecorder::TrajectoryRecorder(int uav, int replicas, int steps, int obs_dim,
+namespace {
+
+// The columns of `slot` in a per-step array of `width` values a column (replicas columns a slot).
+template <typename T>
+T* SlotColumns(std::vector<T>& field, const Trajectory& t, StepWidth width, int slot) {
+  return &field[static_cast<std::size_t>(slot) * t.replicas * t.Width(width)];
+}
+
+template <typename T>
+void RecordSlot(std::vector<T>& field, const Trajectory& t, StepWidth width, int slot,
+                const T* values) {
+  std::copy(values, values + t.replicas * t.Width(width), SlotColumns(field, t, width, slot));
+}
+
+}  // namespace
+
+TrajectoryRecorder::TrajectoryRecorder(int uav, int replicas, int slots, int obs_dim,
                                        int alloc_dim) {
   t_.uav = uav;
   t_.replicas = replicas;
-  t_.steps = steps;
+  t_.slots = slots;
   t_.obs_dim = obs_dim;
   t_.alloc_dim = alloc_dim;
   t_.Resize();
@@ -25,19 +41,18 @@ void TrajectoryRecorder::Begin(int group, std::int64_t first_episode, std::int64
   t_.Resize();  // a moved-from trajectory gets its storage back
 }
 
-void TrajectoryRecorder::RecordActions(int slot, const float* obs, const float* a1,
-                                       const float* a2) {
-  const std::size_t col = static_cast<std::size_t>(slot) * t_.replicas;
-  std::copy(obs, obs + t_.replicas * t_.obs_dim, &t_.obs[col * t_.obs_dim]);
-  std::copy(a1, a1 + t_.replicas * t_.flight_dim, &t_.a1[col * t_.flight_dim]);
-  std::copy(a2, a2 + t_.replicas * t_.alloc_dim, &t_.a2[col * t_.alloc_dim]);
+void TrajectoryRecorder::RecordActions(int slot, const float* obs, const float* flight,
+                                       const float* alloc) {
+  RecordSlot(t_.obs, t_, StepWidth::kObs, slot, obs);
+  RecordSlot(t_.flight, t_, StepWidth::kFlight, slot, flight);
+  RecordSlot(t_.alloc, t_, StepWidth::kAlloc, slot, alloc);
 }
 
 void TrajectoryRecorder::RecordOutcome(int slot, const float* reward, const float* terms) {
-  const std::size_t col = static_cast<std::size_t>(slot) * t_.replicas;
-  std::copy(reward, reward + t_.replicas, &t_.reward[col]);
-  std::copy(terms, terms + t_.replicas * kNumRawRewardTerms, &t_.terms[col * kNumRawRewardTerms]);
-  std::fill(&t_.done[col], &t_.done[col] + t_.replicas, slot == t_.steps - 1 ? 1 : 0);
+  RecordSlot(t_.reward, t_, StepWidth::kOne, slot, reward);
+  RecordSlot(t_.terms, t_, StepWidth::kRewardTerms, slot, terms);
+  std::uint8_t* done = SlotColumns(t_.done, t_, StepWidth::kOne, slot);
+  std::fill(done, done + t_.replicas, slot == t_.slots - 1 ? 1 : 0);
 }
 
 void CopyEpisodeStats(const sim::EpisodeStats& s, float* out) {
@@ -82,8 +97,8 @@ std::vector<ExpertSamples> CollectExpertSamples(const sim::SimParams& params,
         experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
         ExpertSamples& s = out[u];
         s.obs.insert(s.obs.end(), world.obs(u), world.obs(u) + live * params.ObsDim());
-        s.a1.insert(s.a1.end(), world.a1(u), world.a1(u) + live * kFlightDim);
-        s.a2.insert(s.a2.end(), world.a2(u), world.a2(u) + live * params.AllocDim());
+        s.flight.insert(s.flight.end(), world.a1(u), world.a1(u) + live * kFlightDim);
+        s.alloc.insert(s.alloc.end(), world.a2(u), world.a2(u) + live * params.AllocDim());
         s.count += live;
       }
       world.Step();

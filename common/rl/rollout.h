@@ -1,6 +1,7 @@
 // Glue between the simulator and the learner data: recording a sub-area batch's episode into a
 // Trajectory as it is stepped, acting with an Actor as a sim::Policy, and collecting the Expert's
-// (o, a1, a2) pairs. Used by the in-process driver, the rollout worker and the expert generator.
+// (o, flight, alloc) pairs. Used by the in-process driver, the rollout worker and the expert
+// generator.
 #pragma once
 
 #include <cstdint>
@@ -26,11 +27,11 @@ inline std::uint64_t SamplingSeed(std::uint64_t run_seed, std::int64_t first_epi
 // and again after the world has stepped (reward, terms).
 class TrajectoryRecorder {
  public:
-  TrajectoryRecorder(int uav, int replicas, int steps, int obs_dim, int alloc_dim);
+  TrajectoryRecorder(int uav, int replicas, int slots, int obs_dim, int alloc_dim);
 
   void Begin(int group, std::int64_t first_episode, std::int64_t policy_version,
              std::uint64_t fragment_seq);
-  void RecordActions(int slot, const float* obs, const float* a1, const float* a2);
+  void RecordActions(int slot, const float* obs, const float* flight, const float* alloc);
   // Where the actor writes the behaviour log-probs of `slot` (replicas floats each).
   float* logp_flight(int slot) { return &t_.logp_flight[slot * t_.replicas]; }
   float* logp_alloc(int slot) { return &t_.logp_alloc[slot * t_.replicas]; }
@@ -57,7 +58,7 @@ class LearnedPolicy : public sim::Policy {
 };
 
 // Runs the Expert on whole in-process worlds for `episodes` episodes (seeded by seed) and returns
-// its (o, a1, a2) pairs, one ExpertSamples per UAV.
+// its (o, flight, alloc) pairs, one ExpertSamples per UAV.
 std::vector<ExpertSamples> CollectExpertSamples(const sim::SimParams& params,
                                                 const sim::Layout& layout, int replicas,
                                                 std::uint64_t seed, std::int64_t first_episode,

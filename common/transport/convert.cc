@@ -46,21 +46,49 @@ void CopyOutAs(const Seq& seq, std::vector<T>* out) {
 
 }  // namespace
 
+namespace {
+
+// The IDL's upper bound on a per-step sequence of this width.
+size_t StepFieldBound(rl::StepWidth width) {
+  switch (width) {
+    case rl::StepWidth::kObs:
+      return uavmec_kMaxObsFloats;
+    case rl::StepWidth::kFlight:
+      return uavmec_kMaxFlightFloats;
+    case rl::StepWidth::kAlloc:
+      return uavmec_kMaxAllocFloats;
+    case rl::StepWidth::kOne:
+      return uavmec_kMaxSteps;
+    case rl::StepWidth::kRewardTerms:
+      return uavmec_kMaxRewardTermFloats;
+  }
+  return 0;
+}
+
+// A per-episode figure as the wire holds it: counts as integers (exact in float up to 2^24, far
+// beyond an episode's offloads), the rest as they are.
+template <typename Wire>
+Wire EpisodeFigureToWire(float value) {
+  if constexpr (std::is_integral_v<Wire>) {
+    return static_cast<Wire>(std::lround(value));
+  } else {
+    return static_cast<Wire>(value);
+  }
+}
+
+}  // namespace
+
 void BindTrajectory(const rl::Trajectory& t, const std::string& run_id, TrajectoryScratch* keep,
                     uavmec_Trajectory* out) {
   if (run_id.size() > uavmec_kMaxNameLength) {
     throw std::invalid_argument("run_id: longer than " + std::to_string(uavmec_kMaxNameLength));
   }
-  const size_t n = static_cast<size_t>(t.num_steps());
+  const size_t n = static_cast<size_t>(t.agent_steps());
   const size_t e = static_cast<size_t>(t.replicas);
-  ExpectSize(t.obs, n * t.obs_dim, "obs");
-  ExpectSize(t.a1, n * t.flight_dim, "a1");
-  ExpectSize(t.a2, n * t.alloc_dim, "a2");
-  ExpectSize(t.logp_flight, n, "logp_flight");
-  ExpectSize(t.logp_alloc, n, "logp_alloc");
-  ExpectSize(t.reward, n, "reward");
-  ExpectSize(t.terms, n * rl::kNumRawRewardTerms, "terms");
-  ExpectSize(t.done, n, "done");
+#define UAVMEC_EXPECT_STEP_FIELD(name, wire, type, width, rule) \
+  ExpectSize(t.name, n* t.Width(width), #wire);
+  UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_EXPECT_STEP_FIELD)
+#undef UAVMEC_EXPECT_STEP_FIELD
   ExpectSize(t.episode, e * rl::kNumEpisodeFields, "episode");
 
   *out = uavmec_Trajectory{};
@@ -73,41 +101,23 @@ void BindTrajectory(const rl::Trajectory& t, const std::string& run_id, Trajecto
   out->policy_version = ToU32(t.policy_version, "policy_version");
   out->fragment_seq = ToU32(t.fragment_seq, "fragment_seq");
   out->obs_dim = ToU32(t.obs_dim, "obs_dim");
-  out->steps = ToU32(t.num_steps(), "steps");
+  out->steps = ToU32(t.agent_steps(), "steps");
   out->flight_dim = ToU32(t.flight_dim, "flight_dim");
   out->alloc_dim = ToU32(t.alloc_dim, "alloc_dim");
 
-  keep->offloads.resize(e);
-  keep->violations.resize(e);
-  keep->f_total.resize(e);
-  keep->t_total.resize(e);
-  keep->e_move.resize(e);
-  keep->e_comp.resize(e);
-  for (size_t r = 0; r < e; ++r) {
-    const float* f = &t.episode[r * rl::kNumEpisodeFields];
-    // Counts travel as floats in rl (exact up to 2^24, far beyond an episode's offloads).
-    keep->offloads[r] = static_cast<uint32_t>(std::lround(f[rl::kOffloads]));
-    keep->violations[r] = static_cast<uint32_t>(std::lround(f[rl::kViolations]));
-    keep->f_total[r] = f[rl::kFairnessTotal];
-    keep->t_total[r] = f[rl::kDelayTotal];
-    keep->e_move[r] = f[rl::kEnergyMove];
-    keep->e_comp[r] = f[rl::kEnergyComp];
-  }
-
-  BindSequence(&out->obs, t.obs, uavmec_kMaxObsFloats, "obs");
-  BindSequence(&out->a1, t.a1, uavmec_kMaxFlightFloats, "a1");
-  BindSequence(&out->a2, t.a2, uavmec_kMaxAllocFloats, "a2");
-  BindSequence(&out->logp_flight, t.logp_flight, uavmec_kMaxSteps, "logp_flight");
-  BindSequence(&out->logp_alloc, t.logp_alloc, uavmec_kMaxSteps, "logp_alloc");
-  BindSequence(&out->reward, t.reward, uavmec_kMaxSteps, "reward");
-  BindSequence(&out->reward_terms, t.terms, uavmec_kMaxRewardTermFloats, "reward_terms");
-  BindSequence(&out->done, t.done, uavmec_kMaxSteps, "done");
-  BindSequence(&out->offloads, keep->offloads, uavmec_kMaxReplicas, "offloads");
-  BindSequence(&out->violations, keep->violations, uavmec_kMaxReplicas, "violations");
-  BindSequence(&out->f_total, keep->f_total, uavmec_kMaxReplicas, "f_total");
-  BindSequence(&out->t_total, keep->t_total, uavmec_kMaxReplicas, "t_total");
-  BindSequence(&out->e_move, keep->e_move, uavmec_kMaxReplicas, "e_move");
-  BindSequence(&out->e_comp, keep->e_comp, uavmec_kMaxReplicas, "e_comp");
+#define UAVMEC_BIND_STEP_FIELD(name, wire, type, width, rule) \
+  BindSequence(&out->wire, t.name, StepFieldBound(width), #wire);
+  UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_BIND_STEP_FIELD)
+#undef UAVMEC_BIND_STEP_FIELD
+#define UAVMEC_BIND_EPISODE_FIELD(index, wire)                                      \
+  keep->wire.resize(e);                                                             \
+  for (size_t r = 0; r < e; ++r) {                                                  \
+    keep->wire[r] = EpisodeFigureToWire<typename decltype(keep->wire)::value_type>( \
+        t.episode[r * rl::kNumEpisodeFields + index]);                              \
+  }                                                                                 \
+  BindSequence(&out->wire, keep->wire, uavmec_kMaxReplicas, #wire);
+  UAVMEC_TRAJECTORY_EPISODE_FIELDS(UAVMEC_BIND_EPISODE_FIELD)
+#undef UAVMEC_BIND_EPISODE_FIELD
 }
 
 rl::Trajectory ToTrajectory(const uavmec_Trajectory& s, int slots) {
@@ -121,42 +131,37 @@ rl::Trajectory ToTrajectory(const uavmec_Trajectory& s, int slots) {
   t.group = static_cast<int>(s.group);
   t.uav = static_cast<int>(s.uav);
   t.replicas = static_cast<int>(s.replicas);
-  t.steps = slots;
+  t.slots = slots;
   t.obs_dim = static_cast<int>(s.obs_dim);
   t.flight_dim = static_cast<int>(s.flight_dim);
   t.alloc_dim = static_cast<int>(s.alloc_dim);
   t.first_episode = s.episode;
   t.policy_version = s.policy_version;
   t.fragment_seq = s.fragment_seq;
-  CopyOut(s.obs, &t.obs);
-  CopyOut(s.a1, &t.a1);
-  CopyOut(s.a2, &t.a2);
-  CopyOut(s.logp_flight, &t.logp_flight);
-  CopyOut(s.logp_alloc, &t.logp_alloc);
-  CopyOut(s.reward, &t.reward);
-  CopyOut(s.reward_terms, &t.terms);
-  CopyOut(s.done, &t.done);
+#define UAVMEC_COPY_STEP_FIELD(name, wire, type, width, rule) CopyOut(s.wire, &t.name);
+  UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_COPY_STEP_FIELD)
+#undef UAVMEC_COPY_STEP_FIELD
 
   const size_t e = s.replicas;
-  const auto offloads = View(s.offloads), violations = View(s.violations);
-  const auto f_total = View(s.f_total), t_total = View(s.t_total);
-  const auto e_move = View(s.e_move), e_comp = View(s.e_comp);
-  if (offloads.size != e || violations.size != e || f_total.size != e || t_total.size != e ||
-      e_move.size != e || e_comp.size != e || t.reward.size() != s.steps) {
-    throw std::invalid_argument("Trajectory: per-episode or reward lengths disagree with replicas");
+  if (t.reward.size() != s.steps) {
+    throw std::invalid_argument("Trajectory: reward length disagrees with steps");
   }
   t.episode.assign(e * rl::kNumEpisodeFields, 0.0f);
+#define UAVMEC_COPY_EPISODE_FIELD(index, wire)                                             \
+  {                                                                                        \
+    const auto figures = View(s.wire);                                                     \
+    if (figures.size != e) {                                                               \
+      throw std::invalid_argument("Trajectory: " #wire " length disagrees with replicas"); \
+    }                                                                                      \
+    for (size_t r = 0; r < e; ++r)                                                         \
+      t.episode[r * rl::kNumEpisodeFields + index] = static_cast<float>(figures[r]);       \
+  }
+  UAVMEC_TRAJECTORY_EPISODE_FIELDS(UAVMEC_COPY_EPISODE_FIELD)
+#undef UAVMEC_COPY_EPISODE_FIELD
   for (size_t r = 0; r < e; ++r) {
-    float* f = &t.episode[r * rl::kNumEpisodeFields];
-    f[rl::kOffloads] = static_cast<float>(offloads[r]);
-    f[rl::kViolations] = static_cast<float>(violations[r]);
-    f[rl::kFairnessTotal] = static_cast<float>(f_total[r]);
-    f[rl::kDelayTotal] = static_cast<float>(t_total[r]);
-    f[rl::kEnergyMove] = static_cast<float>(e_move[r]);
-    f[rl::kEnergyComp] = static_cast<float>(e_comp[r]);
     double sum = 0;
     for (int slot = 0; slot < slots; ++slot) sum += t.reward[slot * e + r];
-    f[rl::kExtrinsicReturn] = static_cast<float>(sum);
+    t.episode[r * rl::kNumEpisodeFields + rl::kExtrinsicReturn] = static_cast<float>(sum);
   }
   return t;
 }
@@ -197,8 +202,8 @@ void BindExpertSamples(const rl::ExpertSamples& e, uint32_t seq, uavmec_ExpertSa
   }
   const size_t n = static_cast<size_t>(e.count);
   ExpectSize(e.obs, n * e.obs_dim, "obs");
-  ExpectSize(e.a1, n * e.flight_dim, "a1");
-  ExpectSize(e.a2, n * e.alloc_dim, "a2");
+  ExpectSize(e.flight, n * e.flight_dim, "a1");
+  ExpectSize(e.alloc, n * e.alloc_dim, "a2");
   *out = uavmec_ExpertSamples{};
   out->uav = ToU32(e.uav, "uav");
   out->seq = seq;
@@ -207,8 +212,8 @@ void BindExpertSamples(const rl::ExpertSamples& e, uint32_t seq, uavmec_ExpertSa
   out->flight_dim = ToU32(e.flight_dim, "flight_dim");
   out->alloc_dim = ToU32(e.alloc_dim, "alloc_dim");
   BindSequence(&out->obs, e.obs, uavmec_kMaxObsFloats, "obs");
-  BindSequence(&out->a1, e.a1, uavmec_kMaxFlightFloats, "a1");
-  BindSequence(&out->a2, e.a2, uavmec_kMaxAllocFloats, "a2");
+  BindSequence(&out->a1, e.flight, uavmec_kMaxFlightFloats, "a1");
+  BindSequence(&out->a2, e.alloc, uavmec_kMaxAllocFloats, "a2");
 }
 
 rl::ExpertSamples ToExpertSamples(const uavmec_ExpertSamples& s) {
@@ -219,8 +224,8 @@ rl::ExpertSamples ToExpertSamples(const uavmec_ExpertSamples& s) {
   e.flight_dim = static_cast<int>(s.flight_dim);
   e.alloc_dim = static_cast<int>(s.alloc_dim);
   CopyOut(s.obs, &e.obs);
-  CopyOut(s.a1, &e.a1);
-  CopyOut(s.a2, &e.a2);
+  CopyOut(s.a1, &e.flight);
+  CopyOut(s.a2, &e.alloc);
   return e;
 }
 

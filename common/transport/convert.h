@@ -13,11 +13,13 @@
 // and throw std::invalid_argument only on the inconsistencies that would make them read out of
 // bounds.
 //
-// Both sides use one column order: step k = t * replicas + r, as in the IDL and in rl::Trajectory.
+// Both sides use one column order: agent step k = t * replicas + r, as in the IDL and in
+// rl::Trajectory; the per-step fields are those of UAVMEC_TRAJECTORY_STEP_FIELDS.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "rl/trajectory.h"
@@ -28,8 +30,10 @@ namespace uavmec::transport {
 // Per-episode arrays that rl::Trajectory keeps as floats in `episode` but the IDL stores as
 // uint32 / double: they need storage of their own for the write.
 struct TrajectoryScratch {
-  std::vector<uint32_t> offloads, violations;
-  std::vector<double> f_total, t_total, e_move, e_comp;
+#define UAVMEC_SCRATCH_EPISODE_FIELD(index, wire) \
+  std::vector<std::remove_pointer_t<decltype(uavmec_Trajectory{}.wire._buffer)>> wire;
+  UAVMEC_TRAJECTORY_EPISODE_FIELDS(UAVMEC_SCRATCH_EPISODE_FIELD)
+#undef UAVMEC_SCRATCH_EPISODE_FIELD
 };
 
 // rl -> DDS. `t` must be complete (Resize()d, all arrays of their dimensions). `keep` receives

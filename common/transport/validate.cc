@@ -1,5 +1,7 @@
 #include "transport/validate.h"
 
+#include "rl/trajectory.h"
+
 namespace uavmec::transport {
 
 const char* RejectCauseName(RejectCause cause) {
@@ -83,33 +85,32 @@ SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims) {
   if (!c.ok()) return c;
   // The dims now equal RunInfo's, which CheckRunInfo bounded, so these products cannot overflow.
   const uint64_t steps = t.steps;
-  c.Length("obs", t.obs, steps * t.obs_dim)
-      .Length("a1", t.a1, steps * t.flight_dim)
-      .Length("a2", t.a2, steps * t.alloc_dim)
-      .Length("logp_flight", t.logp_flight, steps)
-      .Length("logp_alloc", t.logp_alloc, steps)
-      .Length("reward", t.reward, steps)
-      .Length("reward_terms", t.reward_terms, steps * uavmec_kNumRewardTerms)
-      .Length("done", t.done, steps)
-      .Length("offloads", t.offloads, t.replicas)
-      .Length("violations", t.violations, t.replicas)
-      .Length("f_total", t.f_total, t.replicas)
-      .Length("t_total", t.t_total, t.replicas)
-      .Length("e_move", t.e_move, t.replicas)
-      .Length("e_comp", t.e_comp, t.replicas)
-      .Finite("obs", t.obs)
-      .Finite("a1", t.a1)
-      .Finite("a2", t.a2)
-      .Finite("logp_flight", t.logp_flight)
-      .Finite("logp_alloc", t.logp_alloc)
-      .Finite("reward", t.reward)
-      .Finite("reward_terms", t.reward_terms)
-      .Finite("f_total", t.f_total)
-      .Finite("t_total", t.t_total)
-      .Finite("e_move", t.e_move)
-      .Finite("e_comp", t.e_comp)
-      .Simplex("a2", t.a2, t.alloc_dim, kSimplexTolerance)
-      .Flags("done", t.done);
+  const rl::StepDims step_dims{static_cast<int>(t.obs_dim), static_cast<int>(t.flight_dim),
+                               static_cast<int>(t.alloc_dim)};
+#define UAVMEC_CHECK_STEP_LENGTH(name, wire, type, width, rule) \
+  c.Length(#wire, t.wire, steps* step_dims.Width(width));
+  UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_CHECK_STEP_LENGTH)
+#undef UAVMEC_CHECK_STEP_LENGTH
+#define UAVMEC_CHECK_EPISODE_LENGTH(index, wire) c.Length(#wire, t.wire, t.replicas);
+  UAVMEC_TRAJECTORY_EPISODE_FIELDS(UAVMEC_CHECK_EPISODE_LENGTH)
+#undef UAVMEC_CHECK_EPISODE_LENGTH
+#define UAVMEC_CHECK_STEP_VALUES(name, wire, type, width, rule)                                  \
+  switch (rule) {                                                                                \
+    case rl::StepRule::kFinite:                                                                  \
+      c.Finite(#wire, t.wire);                                                                   \
+      break;                                                                                     \
+    case rl::StepRule::kSimplex:                                                                 \
+      c.Finite(#wire, t.wire).Simplex(#wire, t.wire, step_dims.Width(width), kSimplexTolerance); \
+      break;                                                                                     \
+    case rl::StepRule::kFlag:                                                                    \
+      c.Flags(#wire, t.wire);                                                                    \
+      break;                                                                                     \
+  }
+  UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_CHECK_STEP_VALUES)
+#undef UAVMEC_CHECK_STEP_VALUES
+#define UAVMEC_CHECK_EPISODE_VALUES(index, wire) c.Finite(#wire, t.wire);
+  UAVMEC_TRAJECTORY_EPISODE_FIELDS(UAVMEC_CHECK_EPISODE_VALUES)
+#undef UAVMEC_CHECK_EPISODE_VALUES
   return c;
 }
 

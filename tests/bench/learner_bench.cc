@@ -2,7 +2,8 @@
 // the FLOP count of the work divided by the 64x64 * 64xB float GEMM rate measured at the start of
 // this same run, so `floor_fraction` is a ratio that a noisy machine does not move much.
 //   BM_ActorAct/B      both policies forward + sampling, per agent step, at batch B
-//   BM_Update/algo     one full agent update on B = E x T = 480 samples (10 epochs, 4 minibatches)
+//   BM_Update/algo     one update round of one world, every UAV's agent on its B = E x T = 480
+//                      samples (10 epochs, 4 minibatches), on one thread: ppo, dppoil, mappo
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
@@ -10,7 +11,7 @@
 #include <ctime>
 
 #include "config/config.h"
-#include "rl/agent.h"
+#include "rl/algorithm.h"
 #include "rl/learner_core.h"
 #include "rl/rollout.h"
 #include "sim/world.h"
@@ -77,77 +78,101 @@ void BM_ActorAct(benchmark::State& state) {
 }
 BENCHMARK(BM_ActorAct)->Arg(64)->Arg(256)->Unit(benchmark::kMicrosecond);
 
-// One UAV's batch of E = 16 episodes from the current policy, and a full expert buffer.
+// One world's batch of E = 16 episodes from the initial policies, every UAV, and the expert pairs.
 struct UpdateFixture {
   config::RunConfig cfg = config::DefaultConfig();
   sim::SimParams p = config::ToSimParams(cfg);
   std::vector<rl::Trajectory> batch;
-  std::unique_ptr<rl::ExpertBuffer> expert;
+  std::vector<rl::ExpertSamples> expert;
 
   UpdateFixture() {
     // Every epoch runs, so the FLOP count below is the work done (the same batch again and again
     // would trip target-KL early stopping).
     cfg.mutable_ppo()->set_target_kl(0);
-    rl::LearnerCore core(cfg, rl::Algo::kPpo, 1);
+    rl::LearnerCore core(cfg, 1);
     const sim::Layout layout = sim::Layout::Generate(p);
     sim::World world(p, layout, 16);
     world.Reset(1, 0);
-    rl::Actor actor(p.ObsDim(), p.AllocDim(), 64, 2);
-    actor.ImportWeights(core.Weights(0));
-    rl::TrajectoryRecorder rec(0, 16, p.slots, p.ObsDim(), p.AllocDim());
-    rec.Begin(0, 0, 0, 0);
-    Rng rng(2);
-    std::vector<Rng> others;
-    for (int u = 1; u < p.num_uavs; ++u) others.emplace_back(u);
+    std::vector<rl::Actor> actors;
+    std::vector<rl::TrajectoryRecorder> rec;
+    std::vector<Rng> rng;
+    for (int u = 0; u < p.num_uavs; ++u) {
+      actors.emplace_back(p.ObsDim(), p.AllocDim(), 64, 2);
+      actors.back().ImportWeights(core.Weights(u));
+      rec.emplace_back(u, 16, p.slots, p.ObsDim(), p.AllocDim());
+      rec.back().Begin(0, 0, 0, 0);
+      rng.emplace_back(2 + u);
+    }
     while (!world.Done()) {
       const int slot = world.sub(0).slot();
       world.Observe();
       for (int u = 0; u < p.num_uavs; ++u) {
-        actor.Act(world.obs(u), 16, u == 0 ? &rng : &others[u - 1], world.a1(u), world.a2(u),
-                  u == 0 ? rec.logp_flight(slot) : nullptr,
-                  u == 0 ? rec.logp_alloc(slot) : nullptr);
+        actors[u].Act(world.obs(u), 16, &rng[u], world.a1(u), world.a2(u), rec[u].logp_flight(slot),
+                      rec[u].logp_alloc(slot));
+        rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
       }
-      rec.RecordActions(slot, world.obs(0), world.a1(0), world.a2(0));
       world.Step();
-      rec.RecordOutcome(slot, world.reward(0), world.terms(0));
+      for (int u = 0; u < p.num_uavs; ++u)
+        rec[u].RecordOutcome(slot, world.reward(u), world.terms(u));
     }
-    rec.Finish(world.sub(0));
-    batch.push_back(rec.trajectory());
-    expert = std::make_unique<rl::ExpertBuffer>(p.ObsDim(), p.AllocDim(), 64 * p.slots);
-    for (const auto& s : rl::CollectExpertSamples(p, layout, 16, 3, 0, 64)) {
-      if (s.uav == 0) expert->Add(s);
+    for (int u = 0; u < p.num_uavs; ++u) {
+      rec[u].Finish(world.sub(u));
+      batch.push_back(rec[u].trajectory());
     }
+    expert = rl::CollectExpertSamples(p, layout, 16, 3, 0, 64);
   }
 };
 
 void BM_Update(benchmark::State& state) {
-  const bool dppoil = state.range(0) != 0;
+  const auto kind = static_cast<config::Run::Algorithm>(state.range(0));
   static UpdateFixture f;
-  rl::Agent agent(f.cfg, f.p.ObsDim(), f.p.AllocDim(), 16, dppoil, 7);
-  const std::vector<const rl::Trajectory*> batch = {&f.batch[0]};
-  const int n = f.batch[0].num_steps();
+  const config::RunConfig cfg = rl::WithAlgorithm(f.cfg, rl::AlgorithmName(kind));
+  const rl::AgentLayout layout = rl::AgentLayout::FromConfig(cfg);
+  auto algorithm = rl::MakeAlgorithm(cfg, layout);
+  for (const auto& s : f.expert) algorithm->AddExpertSamples(s.uav, s);
+  rl::Round round;
+  round.progress = {0, cfg.run().episodes()};
+  for (int u = 0; u < f.p.num_uavs; ++u) round.batches.push_back({u, {&f.batch[u]}});
+  const rl::ParallelFor serial = [](int count, const std::function<void(int)>& task) {
+    for (int i = 0; i < count; ++i) task(i);
+  };
+  const int n = f.batch[0].agent_steps() * f.p.num_uavs;
   for (auto _ : state) {
-    auto stats = agent.Update(batch, dppoil ? f.expert.get() : nullptr, dppoil ? 1.0 : 0.0);
+    auto stats = algorithm->Update(round, serial);
     benchmark::DoNotOptimize(stats);
   }
-  // FLOP per sample: 10 epochs of forward + backward of flight, alloc and critic, the value
-  // pre-pass, and for DPPOIL the discriminator: expert + agent pairs forward + backward, the
-  // gradient penalty (input gradient and double backprop, ~5 forwards) and the reward pass.
+  // FLOP per agent step: 10 epochs of forward + backward of flight, alloc and the critic, the
+  // value pre-pass; for DPPOIL the discriminator: expert + agent pairs forward + backward, the
+  // gradient penalty (input gradient and double backprop, ~5 forwards) and the reward pass; for
+  // MAPPO the centralised critic on the joint observation, one joint state per N agent steps.
   const auto& c = f.cfg.network();
+  const int n_uavs = f.p.num_uavs;
   const auto flight = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 2);
   const auto alloc = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), f.p.AllocDim());
   const auto critic = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 1);
+  const auto joint =
+      rl::LayerSizes(n_uavs * f.p.ObsDim(), cfg.mappo().critic_hidden(), c.layers(), n_uavs);
   const auto disc = rl::LayerSizes(f.p.ObsDim() + 2 + f.p.AllocDim(), c.hidden(), c.layers(), 1);
-  const double per_sample =
-      f.cfg.ppo().epochs() *
-          (ForwardBackwardFlop(flight) + ForwardBackwardFlop(alloc) + ForwardBackwardFlop(critic)) +
-      ForwardFlop(critic) +
-      (dppoil ? 2.0 * ForwardBackwardFlop(disc) + 6.0 * ForwardFlop(disc) : 0.0);
+  const int epochs = f.cfg.ppo().epochs();
+  double per_sample = epochs * (ForwardBackwardFlop(flight) + ForwardBackwardFlop(alloc));
+  if (kind == config::Run::MAPPO) {
+    per_sample += (epochs * ForwardBackwardFlop(joint) + ForwardFlop(joint)) / n_uavs;
+  } else {
+    per_sample += epochs * ForwardBackwardFlop(critic) + ForwardFlop(critic);
+  }
+  if (kind == config::Run::DPPOIL)
+    per_sample += 2.0 * ForwardBackwardFlop(disc) + 6.0 * ForwardFlop(disc);
+  state.SetLabel(rl::AlgorithmName(kind));
   state.SetItemsProcessed(state.iterations() * n);
   state.counters["MFLOP_per_sample"] = per_sample * 1e-6;
   ReportFlops(state, per_sample, static_cast<double>(state.iterations()) * n);
 }
-BENCHMARK(BM_Update)->ArgName("dppoil")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Update)
+    ->ArgName("algorithm")
+    ->Arg(config::Run::PPO)
+    ->Arg(config::Run::DPPOIL)
+    ->Arg(config::Run::MAPPO)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace uavmec

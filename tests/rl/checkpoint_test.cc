@@ -44,7 +44,7 @@ class CheckpointTest : public ::testing::Test {
 
 TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdentically) {
   const config::RunConfig cfg = SmallConfig("gail { expert_buffer_episodes: 4 }");
-  LearnerCore straight(cfg, Algo::kDppoil), stopped(cfg, Algo::kDppoil);
+  LearnerCore straight(WithAlgorithm(cfg, "dppoil")), stopped(WithAlgorithm(cfg, "dppoil"));
   FillExpert(straight);
   FillExpert(stopped);
   for (int k = 0; k < 3; ++k) {
@@ -59,7 +59,7 @@ TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdenticall
   ASSERT_EQ(loaded.agents_size(), 4);
   EXPECT_GT(loaded.agents(0).networks(0).adam().step(), 0);
 
-  LearnerCore resumed(cfg, Algo::kDppoil);
+  LearnerCore resumed(WithAlgorithm(cfg, "dppoil"));
   resumed.Restore(loaded);
   FillExpert(resumed);  // the expert buffer is refilled by the expert generator, not stored
   EXPECT_EQ(resumed.ToCheckpoint().SerializeAsString(), loaded.SerializeAsString());
@@ -70,7 +70,7 @@ TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdenticall
 }
 
 TEST_F(CheckpointTest, TruncatedCorruptedAndForeignFilesFailClearly) {
-  LearnerCore core(SmallConfig(), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   Round(core, 0);
   WriteCheckpointFile(path_, core.ToCheckpoint());
   const std::string good = ReadBytes();
@@ -93,12 +93,12 @@ TEST_F(CheckpointTest, TruncatedCorruptedAndForeignFilesFailClearly) {
 }
 
 TEST_F(CheckpointTest, MismatchedCheckpointsAreRefusedByName) {
-  LearnerCore core(SmallConfig(), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   Round(core, 0);
   const checkpoint::Checkpoint ckpt = core.ToCheckpoint();
-  LearnerCore other_algo(SmallConfig(), Algo::kDppoil);
+  LearnerCore other_algo(WithAlgorithm(SmallConfig(), "dppoil"));
   EXPECT_THROW(other_algo.Restore(ckpt), std::invalid_argument);
-  LearnerCore wider(SmallConfig("network { hidden: 32 }"), Algo::kPpo);
+  LearnerCore wider(WithAlgorithm(SmallConfig("network { hidden: 32 }"), "ppo"));
   try {
     wider.Restore(ckpt);
     FAIL() << "restored a checkpoint of other layer sizes";
@@ -108,7 +108,7 @@ TEST_F(CheckpointTest, MismatchedCheckpointsAreRefusedByName) {
   }
   checkpoint::Checkpoint short_params = ckpt;
   short_params.mutable_agents(2)->mutable_networks(1)->mutable_params()->RemoveLast();
-  LearnerCore same(SmallConfig(), Algo::kPpo);
+  LearnerCore same(WithAlgorithm(SmallConfig(), "ppo"));
   try {
     same.Restore(short_params);
     FAIL() << "restored a network with a missing parameter";
@@ -118,7 +118,7 @@ TEST_F(CheckpointTest, MismatchedCheckpointsAreRefusedByName) {
 }
 
 TEST_F(CheckpointTest, AFailedWriteLeavesThePreviousCheckpointIntact) {
-  LearnerCore core(SmallConfig(), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   WriteCheckpointFile(path_, core.ToCheckpoint());
   const std::string before = ReadBytes();
   EXPECT_THROW(WriteCheckpointFile("/nonexistent/dir/latest.ckpt", core.ToCheckpoint()),

@@ -15,7 +15,7 @@ using testing::Round;
 using testing::SmallConfig;
 
 TEST(LearnerCore, AsyncUpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
-  LearnerCore core(SmallConfig("run { sync: false }"), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig("run { sync: false }"), "ppo"));
   const ActorWeights before = core.Weights(2);
   auto batch = Rollout(core, 0);
   for (int u = 0; u < 3; ++u) EXPECT_EQ(core.AddTrajectory(std::move(batch[u])), "");
@@ -30,18 +30,18 @@ TEST(LearnerCore, AsyncUpdatesEachUavOnceItsBatchIsCompleteAndVersionsAdvance) {
   EXPECT_EQ(core.UpdateReady().size(), 1u);
   EXPECT_EQ(core.version(3), 1);
   for (const auto& s : stats) {
-    EXPECT_TRUE(std::isfinite(s.value_loss));
-    EXPECT_GE(s.approx_kl_flight, 0.0);
-    EXPECT_GE(s.clip_fraction_alloc, 0.0);
-    EXPECT_LE(s.clip_fraction_alloc, 1.0);
+    EXPECT_TRUE(std::isfinite(s.Get("value_loss")));
+    EXPECT_GE(s.Get("approx_kl_flight"), 0.0);
+    EXPECT_GE(s.Get("clip_fraction_alloc"), 0.0);
+    EXPECT_LE(s.Get("clip_fraction_alloc"), 1.0);
     EXPECT_EQ(s.samples, 2 * 6);
-    EXPECT_EQ(s.intrinsic_reward, 0.0);  // PPO: no discriminator
+    EXPECT_FALSE(s.Has("intrinsic_reward"));  // PPO: no discriminator
   }
 }
 
 TEST(LearnerCore, SyncWaitsForEveryAgentAndAssemblesInAFixedOrder) {
   const config::RunConfig cfg = SmallConfig("run { groups: 2 }");
-  LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
+  LearnerCore a(WithAlgorithm(cfg, "ppo")), b(WithAlgorithm(cfg, "ppo"));
   auto g0 = Rollout(a, 0, 0), g1 = Rollout(a, 0, 1);
   for (int u = 0; u < 4; ++u) EXPECT_EQ(a.AddTrajectory(g0[u]), "");
   EXPECT_TRUE(a.UpdateReady().empty());  // every agent needs both groups
@@ -68,7 +68,7 @@ TEST(LearnerCore, SyncWaitsForEveryAgentAndAssemblesInAFixedOrder) {
 // already, batches past the lag and a second copy of a pending one.
 TEST(LearnerCore, PipelinedSyncConsumesBatchesByIndex) {
   const config::RunConfig cfg = SmallConfig("run { sync_lag: 1 }");
-  LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
+  LearnerCore a(WithAlgorithm(cfg, "ppo")), b(WithAlgorithm(cfg, "ppo"));
   const auto batch0 = Rollout(a, 0), batch1 = Rollout(a, 1);  // both with version 0
   for (const auto& t : batch1) EXPECT_EQ(a.AddTrajectory(t), "");
   EXPECT_TRUE(a.UpdateReady().empty());  // batch 0 first
@@ -96,7 +96,7 @@ TEST(LearnerCore, PipelinedSyncConsumesBatchesByIndex) {
 // version 0: counting pending trajectories would take world 0's batches 0 and 1 as an update.
 TEST(LearnerCore, PipelinedSyncWaitsForEveryWorldOfTheBatch) {
   const config::RunConfig cfg = SmallConfig("run { sync_lag: 1 groups: 2 }");
-  LearnerCore a(cfg, Algo::kPpo), b(cfg, Algo::kPpo);
+  LearnerCore a(WithAlgorithm(cfg, "ppo")), b(WithAlgorithm(cfg, "ppo"));
   const auto b0g0 = Rollout(a, 0, 0), b0g1 = Rollout(a, 0, 1), b1g0 = Rollout(a, 1, 0),
              b1g1 = Rollout(a, 1, 1);
   for (const auto* batch : {&b0g0, &b1g0, &b1g1}) {
@@ -119,7 +119,7 @@ TEST(LearnerCore, PipelinedSyncWaitsForEveryWorldOfTheBatch) {
 }
 
 TEST(LearnerCore, DropsBadTrajectoriesByCause) {
-  LearnerCore core(SmallConfig("ppo { max_policy_lag: 1 }"), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig("ppo { max_policy_lag: 1 }"), "ppo"));
   auto batch = Rollout(core, 0);
   Trajectory bad_uav = batch[0];
   bad_uav.uav = 7;
@@ -146,34 +146,36 @@ TEST(LearnerCore, DropsBadTrajectoriesByCause) {
 }
 
 TEST(LearnerCore, DppoilTrainsTheDiscriminatorAndMixesTheIntrinsicReward) {
-  LearnerCore core(SmallConfig("gail { expert_buffer_episodes: 4 alpha: 10 }"), Algo::kDppoil);
+  LearnerCore core(
+      WithAlgorithm(SmallConfig("gail { expert_buffer_episodes: 4 alpha: 10 }"), "dppoil"));
   EXPECT_FALSE(core.ExpertBufferFull());
   FillExpert(core);
   EXPECT_TRUE(core.ExpertBufferFull());
-  EXPECT_DOUBLE_EQ(core.CurrentAlpha(), 10.0);
   const auto stats = Round(core, 0);
   ASSERT_EQ(stats.size(), 4u);
   for (const auto& s : stats) {
-    EXPECT_GT(s.disc_loss, 0.0);
-    EXPECT_LT(s.intrinsic_reward, 0.0);    // log D <= 0
-    EXPECT_GE(s.intrinsic_reward, -10.0);  // clipped at -10
-    EXPECT_DOUBLE_EQ(s.alpha, 10.0);
+    EXPECT_GT(s.Get("disc_loss"), 0.0);
+    EXPECT_LT(s.Get("intrinsic_reward"), 0.0);    // log D <= 0
+    EXPECT_GE(s.Get("intrinsic_reward"), -10.0);  // clipped at -10
+    EXPECT_DOUBLE_EQ(s.Get("alpha"), 10.0);
   }
   // Linear decay to 0 over the first half of run.episodes (40): 2 episodes consumed so far.
-  EXPECT_NEAR(core.CurrentAlpha(), 10.0 * (1.0 - 2.0 / 20.0), 1e-12);
+  for (const auto& s : Round(core, 1))
+    EXPECT_NEAR(s.Get("alpha"), 10.0 * (1.0 - 2.0 / 20.0), 1e-12);
 }
 
 TEST(LearnerCore, TheDiscriminatorLearnsToTellTheExpertFromTheAgent) {
   // alpha 0: the agent does not chase the expert, so the classes stay apart.
-  LearnerCore core(SmallConfig("gail { expert_buffer_episodes: 8 gradient_penalty: 0 alpha: 0 } "
-                               "run { episodes: 400 }"),
-                   Algo::kDppoil);
+  LearnerCore core(
+      WithAlgorithm(SmallConfig("gail { expert_buffer_episodes: 8 gradient_penalty: 0 alpha: 0 } "
+                                "run { episodes: 400 }"),
+                    "dppoil"));
   FillExpert(core);
   double first = 0, last = 0;  // mean accuracy over the agents: first round, last ten rounds
   for (int k = 0; k < 40; ++k) {
     const auto stats = Round(core, k);
     double acc = 0;
-    for (const auto& s : stats) acc += s.disc_accuracy / stats.size();
+    for (const auto& s : stats) acc += s.Get("disc_accuracy") / stats.size();
     if (k == 0) first = acc;
     if (k >= 30) last += acc / 10;
   }
@@ -182,7 +184,7 @@ TEST(LearnerCore, TheDiscriminatorLearnsToTellTheExpertFromTheAgent) {
 }
 
 TEST(LearnerCore, ParameterSharingKeepsOneAgentForAllUavs) {
-  LearnerCore core(SmallConfig("network { share_parameters: true }"), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig("network { share_parameters: true }"), "ppo"));
   auto batch = Rollout(core, 0);
   for (int u = 0; u < 3; ++u) core.AddTrajectory(std::move(batch[u]));
   EXPECT_TRUE(core.UpdateReady().empty());  // the shared agent waits for every UAV
@@ -196,7 +198,7 @@ TEST(LearnerCore, ParameterSharingKeepsOneAgentForAllUavs) {
 }
 
 TEST(LearnerCore, ActorWeightsRoundTripAndRefuseOtherShapes) {
-  LearnerCore core(SmallConfig(), Algo::kPpo);
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   Round(core, 0);
   const ActorWeights w = core.Weights(1);
   Actor actor(core.obs_dim(), core.alloc_dim(), 64, 2);

@@ -1,6 +1,7 @@
 // Learning, measured on a small budget (the note has the full 4,000 and 20,000-episode runs): on
-// the paper scenario with E = 16, PPO and DPPOIL evaluated deterministically on the same task
-// seeds must serve at least 1.5x Random's offloads and come within reach of the Expert's return.
+// the paper scenario with E = 16, PPO, DPPOIL and MAPPO evaluated deterministically on the same
+// task seeds must serve at least 1.5x Random's offloads and come within reach of the Expert's
+// return.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -31,7 +32,7 @@ double Total(const eval::EvalResult& r, const char* metric) {
 
 eval::EvalResult EvaluateCheckpoint(const std::string& path) {
   const checkpoint::Checkpoint ckpt = rl::ReadCheckpointFile(path);
-  auto core = std::make_shared<rl::LearnerCore>(ckpt.config(), rl::ParseAlgo(ckpt.algo()), 1);
+  auto core = std::make_shared<rl::LearnerCore>(rl::WithAlgorithm(ckpt.config(), ckpt.algo()), 1);
   core->Restore(ckpt);
   eval::EvalOptions o;
   o.episodes = kEvalEpisodes;
@@ -45,7 +46,7 @@ eval::EvalResult EvaluateCheckpoint(const std::string& path) {
       o);
 }
 
-class Learning : public ::testing::TestWithParam<rl::Algo> {};
+class Learning : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Learning, BeatsRandomAndApproachesTheExpert) {
   const config::RunConfig cfg =
@@ -57,11 +58,10 @@ TEST_P(Learning, BeatsRandomAndApproachesTheExpert) {
   const auto expert = eval::Evaluate(cfg, eval::HeuristicPolicyFactory("expert", p), o);
 
   learner::LearnerOptions run;
-  run.config = cfg;
+  run.config = rl::WithAlgorithm(cfg, GetParam());
   run.config.mutable_run()->set_episodes(kEpisodes);
-  run.algo = GetParam();
-  run.out_dir = ::testing::TempDir() + "/uavmec_learning_" + rl::AlgoName(GetParam()) + "_" +
-                std::to_string(getpid());
+  run.out_dir =
+      ::testing::TempDir() + "/uavmec_learning_" + GetParam() + "_" + std::to_string(getpid());
   run.quiet = true;
   ASSERT_EQ(learner::RunInProcess(run), 0);
   const auto learned = EvaluateCheckpoint(run.out_dir + "/latest.ckpt");
@@ -71,16 +71,15 @@ TEST_P(Learning, BeatsRandomAndApproachesTheExpert) {
   std::printf(
       "%s after %lld episodes: offloads %.1f (random %.1f, expert %.1f), return %.1f "
       "(random %.1f, expert %.1f)\n",
-      rl::AlgoName(GetParam()), static_cast<long long>(kEpisodes), offloads,
-      Total(random, "offloads"), Total(expert, "offloads"), ret, Total(random, "extrinsic_return"),
+      GetParam().c_str(), static_cast<long long>(kEpisodes), offloads, Total(random, "offloads"),
+      Total(expert, "offloads"), ret, Total(random, "extrinsic_return"),
       Total(expert, "extrinsic_return"));
   EXPECT_GE(offloads, 1.5 * Total(random, "offloads"));
   EXPECT_GE(ret, 0.97 * Total(expert, "extrinsic_return"));
 }
 
-INSTANTIATE_TEST_SUITE_P(PpoAndDppoil, Learning,
-                         ::testing::Values(rl::Algo::kPpo, rl::Algo::kDppoil),
-                         [](const auto& info) { return std::string(rl::AlgoName(info.param)); });
+INSTANTIATE_TEST_SUITE_P(PpoFamily, Learning, ::testing::Values("ppo", "dppoil", "mappo"),
+                         [](const auto& info) { return info.param; });
 
 }  // namespace
 }  // namespace uavmec

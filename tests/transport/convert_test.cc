@@ -28,7 +28,7 @@ rl::Trajectory MakeTrajectory(const RunDims& d) {
   t.group = 7;
   t.uav = 1;
   t.replicas = static_cast<int>(d.replicas);
-  t.steps = static_cast<int>(d.slots);
+  t.slots = static_cast<int>(d.slots);
   t.obs_dim = static_cast<int>(d.obs_dim);
   t.flight_dim = static_cast<int>(d.flight_dim);
   t.alloc_dim = static_cast<int>(d.alloc_dim);
@@ -36,15 +36,15 @@ rl::Trajectory MakeTrajectory(const RunDims& d) {
   t.policy_version = 4;
   t.fragment_seq = 2;
   t.Resize();
-  const size_t n = t.num_steps();
+  const size_t n = t.agent_steps();
   t.obs = Ramp(n * t.obs_dim, 1);
-  t.a1 = Ramp(n * t.flight_dim, -1);
-  t.a2.assign(n * t.alloc_dim, 1.0f / t.alloc_dim);  // simplex points, as CheckTrajectory wants
+  t.flight = Ramp(n * t.flight_dim, -1);
+  t.alloc.assign(n * t.alloc_dim, 1.0f / t.alloc_dim);  // simplex points, as CheckTrajectory wants
   t.logp_flight = Ramp(n, -3);
   t.logp_alloc = Ramp(n, -2);
   t.reward = Ramp(n, 10);
   t.terms = Ramp(n * rl::kNumRawRewardTerms, 0);
-  for (int r = 0; r < t.replicas; ++r) t.done[(t.steps - 1) * t.replicas + r] = 1;
+  for (int r = 0; r < t.replicas; ++r) t.done[(t.slots - 1) * t.replicas + r] = 1;
   for (int r = 0; r < t.replicas; ++r) {
     float* f = &t.episode[r * rl::kNumEpisodeFields];
     f[rl::kOffloads] = 11.0f + r;
@@ -54,7 +54,7 @@ rl::Trajectory MakeTrajectory(const RunDims& d) {
     f[rl::kEnergyMove] = 7000.5f + r;
     f[rl::kEnergyComp] = 80.75f + r;
     double sum = 0;
-    for (int s = 0; s < t.steps; ++s) sum += t.reward[s * t.replicas + r];
+    for (int s = 0; s < t.slots; ++s) sum += t.reward[s * t.replicas + r];
     f[rl::kExtrinsicReturn] = static_cast<float>(sum);
   }
   return t;
@@ -64,7 +64,7 @@ void ExpectSameTrajectory(const rl::Trajectory& got, const rl::Trajectory& want)
   EXPECT_EQ(got.group, want.group);
   EXPECT_EQ(got.uav, want.uav);
   EXPECT_EQ(got.replicas, want.replicas);
-  EXPECT_EQ(got.steps, want.steps);
+  EXPECT_EQ(got.slots, want.slots);
   EXPECT_EQ(got.obs_dim, want.obs_dim);
   EXPECT_EQ(got.flight_dim, want.flight_dim);
   EXPECT_EQ(got.alloc_dim, want.alloc_dim);
@@ -72,8 +72,8 @@ void ExpectSameTrajectory(const rl::Trajectory& got, const rl::Trajectory& want)
   EXPECT_EQ(got.policy_version, want.policy_version);
   EXPECT_EQ(got.fragment_seq, want.fragment_seq);
   EXPECT_EQ(got.obs, want.obs);
-  EXPECT_EQ(got.a1, want.a1);
-  EXPECT_EQ(got.a2, want.a2);
+  EXPECT_EQ(got.flight, want.flight);
+  EXPECT_EQ(got.alloc, want.alloc);
   EXPECT_EQ(got.logp_flight, want.logp_flight);
   EXPECT_EQ(got.logp_alloc, want.logp_alloc);
   EXPECT_EQ(got.reward, want.reward);
@@ -179,8 +179,8 @@ TEST(ConvertTest, ExpertSamplesRoundTripAndBound) {
   e.obs_dim = static_cast<int>(dims.obs_dim);
   e.alloc_dim = static_cast<int>(dims.alloc_dim);
   e.obs = Ramp(6 * e.obs_dim, 2);
-  e.a1.assign(6 * e.flight_dim, 0.25f);  // the expert acts inside [-1, 1]
-  e.a2.assign(6 * e.alloc_dim, 1.0f / e.alloc_dim);
+  e.flight.assign(6 * e.flight_dim, 0.25f);  // the expert acts inside [-1, 1]
+  e.alloc.assign(6 * e.alloc_dim, 1.0f / e.alloc_dim);
   uavmec_ExpertSamples s;
   BindExpertSamples(e, 5, &s);
   EXPECT_EQ(s.seq, 5u);
@@ -193,8 +193,8 @@ TEST(ConvertTest, ExpertSamplesRoundTripAndBound) {
   EXPECT_EQ(back.flight_dim, e.flight_dim);
   EXPECT_EQ(back.alloc_dim, e.alloc_dim);
   EXPECT_EQ(back.obs, e.obs);
-  EXPECT_EQ(back.a1, e.a1);
-  EXPECT_EQ(back.a2, e.a2);
+  EXPECT_EQ(back.flight, e.flight);
+  EXPECT_EQ(back.alloc, e.alloc);
 
   e.count = uavmec_kMaxSteps + 1;
   EXPECT_THROW(BindExpertSamples(e, 6, &s), std::invalid_argument);

@@ -1,0 +1,73 @@
+#include "rl/dppoil.h"
+
+#include <algorithm>
+
+namespace uavmec::rl {
+
+Dppoil::Dppoil(const config::RunConfig& config, const AgentLayout& layout) : Ppo(config, layout) {
+  const int capacity =
+      config.gail().expert_buffer_episodes() * layout.slots * (layout.share ? layout.num_uavs : 1);
+  for (auto& agent : agents_) {
+    // From the agent's stream, after its actor and critic.
+    discriminators_.push_back(std::make_unique<GailDiscriminator>(config, layout.obs_dim,
+                                                                  layout.alloc_dim, agent->rng()));
+    expert_.push_back(std::make_unique<ExpertBuffer>(layout.obs_dim, layout.alloc_dim, capacity));
+  }
+}
+
+bool Dppoil::expert_ready() const {
+  return std::all_of(expert_.begin(), expert_.end(), [](const auto& b) { return b->full(); });
+}
+
+void Dppoil::AddExpertSamples(int agent, const ExpertSamples& samples) {
+  expert_.at(agent)->Add(samples);
+}
+
+std::vector<std::string> Dppoil::MetricNames() const {
+  std::vector<std::string> names = PpoMetricNames();
+  for (const char* n : {"disc_loss", "disc_accuracy", "disc_expert_d", "disc_agent_d",
+                        "intrinsic_reward", "alpha"}) {
+    names.push_back(n);
+  }
+  return names;
+}
+
+double Dppoil::Alpha(std::int64_t episodes, std::int64_t total) const {
+  const config::Gail& g = config_.gail();
+  if (g.alpha_schedule() == config::ALPHA_CONSTANT) return g.alpha();
+  const double horizon = g.alpha_decay_fraction() * static_cast<double>(total);
+  if (horizon <= 0) return 0.0;
+  return g.alpha() * std::max(0.0, 1.0 - static_cast<double>(episodes) / horizon);
+}
+
+void Dppoil::ShapeRewards(int agent_index, PpoAgent& agent, const TrainingProgress& progress,
+                          UpdateStats* stats) {
+  GailDiscriminator& disc = *discriminators_[agent_index];
+  const ExpertBuffer& expert = *expert_[agent_index];
+  if (config_.network().anneal_learning_rate()) {
+    const double left =
+        1.0 - static_cast<double>(progress.episodes) / static_cast<double>(progress.total_episodes);
+    disc.SetLearningRate(config_.network().learning_rate() * std::max(left, 0.0));
+  }
+  DiscriminatorFigures d;
+  double alpha = 0, intrinsic = 0;
+  // Without expert pairs (a learner started before its expert generator) it is plain PPO.
+  if (expert.size() > 0) {
+    d = disc.Train(agent.obs_normalized(), agent.flight(), agent.alloc(), expert,
+                   agent.actor().obs_norm(), agent.rng());
+    alpha = Alpha(progress.episodes, progress.total_episodes);
+    if (alpha > 0) intrinsic = disc.AddIntrinsicReward(alpha, &agent.reward());
+  }
+  stats->Set("disc_loss", d.loss);
+  stats->Set("disc_accuracy", d.accuracy);
+  stats->Set("disc_expert_d", d.expert_d);
+  stats->Set("disc_agent_d", d.agent_d);
+  stats->Set("intrinsic_reward", intrinsic);
+  stats->Set("alpha", alpha);
+}
+
+std::vector<NetworkState> Dppoil::ExtraNetworks(int agent) const {
+  return {discriminators_.at(agent)->Network()};
+}
+
+}  // namespace uavmec::rl

@@ -1,0 +1,59 @@
+// GAIL (Ho and Ermon 2016) as a reward shaper: a discriminator D(o, flight, alloc) trained to tell
+// the Expert's pairs from the agent's, and the intrinsic reward it gives the agent
+// (docs/model.md section 8, steps 1-2).
+//
+// Reading map: Train (one epoch of minibatches of [expert | agent] pairs, BCE with the expert
+// labelled 1, an optional gradient penalty on interpolates, an optional skip while the
+// discriminator is too accurate), then AddIntrinsicReward (r_M = r_E + alpha r_I with
+// r_I = log D clipped below, or -log(1 - D) clipped above).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "base/rng.h"
+#include "config.pb.h"
+#include "nn/mlp.h"
+#include "nn/normalizer.h"
+#include "nn/optimizer.h"
+#include "rl/algorithm.h"
+#include "rl/checkpoint_state.h"
+#include "rl/expert_buffer.h"
+
+namespace uavmec::rl {
+
+struct DiscriminatorFigures {
+  double loss = 0, accuracy = 0, expert_d = 0, agent_d = 0;
+  int steps_skipped = 0;  // 1 when the accuracy skip left this update without a step
+};
+
+class GailDiscriminator {
+ public:
+  // Initialised from `rng` (the agent's stream, after its own networks).
+  GailDiscriminator(const config::RunConfig& config, int obs_dim, int alloc_dim, Rng& rng);
+
+  // One training pass on the agent's batch (normalised observations, raw flight samples, alloc
+  // samples; one column per agent step) against as many expert pairs drawn from `expert`, whose
+  // observations go through the policy's normaliser `norm`. Draws from `rng`.
+  DiscriminatorFigures Train(const Eigen::MatrixXf& obs_n, const Eigen::MatrixXf& flight,
+                             const Eigen::MatrixXf& alloc, const ExpertBuffer& expert,
+                             const nn::RunningMeanStd& norm, Rng& rng);
+  // reward += alpha r_I on the pairs of the last Train; returns the mean r_I.
+  double AddIntrinsicReward(double alpha, Eigen::RowVectorXf* reward);
+
+  NetworkState Network() { return {"discriminator", &mlp_, &adam_}; }
+  void SetLearningRate(double lr) { adam_.set_lr(lr); }
+
+ private:
+  config::RunConfig config_;
+  int obs_dim_, alloc_dim_;
+  nn::Mlp<float> mlp_;
+  nn::Adam<float> adam_;
+  Eigen::MatrixXf agent_in_, expert_in_, expert_obs_, expert_flight_, expert_alloc_, expert_obs_n_,
+      mb_pairs_, mb_interpolates_;
+  Eigen::RowVectorXf mb_logits_, mb_dexpert_, mb_dagent_, mb_dlogits_;
+  std::vector<int> perm_;
+};
+
+}  // namespace uavmec::rl
