@@ -17,6 +17,7 @@
 #include "config/config.h"
 #include "process.h"
 #include "rl/checkpoint_io.h"
+#include "rl/checkpoint_state.h"
 #include "rl/rollout.h"
 #include "sim/world.h"
 #include "transport/convert.h"
@@ -236,18 +237,7 @@ TEST_F(Integration, LearnerResumesVersionOptimiserAndNormalisers) { ResumeLearne
 TEST_F(Integration, LearnerResumesWhenPipelined) { ResumeLearner(*this, "sync_lag: 1"); }
 
 std::string WeightsHash(const std::string& ckpt_path) {
-  const checkpoint::Checkpoint c = rl::ReadCheckpointFile(ckpt_path);
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const auto& agent : c.agents()) {
-    for (const auto& net : agent.networks()) {
-      for (float p : net.params()) {
-        std::uint32_t bits;
-        std::memcpy(&bits, &p, sizeof bits);
-        h = (h ^ bits) * 1099511628211ULL;
-      }
-    }
-  }
-  return std::to_string(h);
+  return std::to_string(rl::WeightsHash(rl::ReadCheckpointFile(ckpt_path)));
 }
 
 // (d) Sync mode: the same seed gives bit-identical weights, another seed does not; and the DDS
@@ -298,6 +288,25 @@ TEST_F(Integration, PipelinedSyncRunEqualsTheInProcessDriver) {
 }
 
 // (e) A worker whose config differs from the learner's refuses to start, naming the difference.
+// (d'') MAPPO's centralised critic joins the N workers' trajectories at the learner, with no wire
+// change: the DDS run equals the in-process driver's bit for bit, with two worlds.
+TEST_F(Integration, MappoSyncRunEqualsTheInProcessDriver) {
+  const std::string cfg = Config("episodes: 24 seed: 5 groups: 2 algorithm: MAPPO");
+  auto learner = Learner(cfg, "mappo", {}, dir_ + "/dds");
+  auto workers = Workers(cfg, 2);
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  EXPECT_EQ(Summary(dir_ + "/dds")["drops"].size(), 0u);
+  Process inprocess({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", cfg, "--out",
+                     dir_ + "/inprocess"},
+                    dir_ + "/inprocess.log");
+  ExpectExit(inprocess, 0, 60s, "in-process learner");
+  const auto dds = rl::ReadCheckpointFile(dir_ + "/dds/latest.ckpt");
+  EXPECT_EQ(dds.algo(), "mappo");
+  EXPECT_EQ(dds.algorithm_state().networks_size(), 1);
+  EXPECT_EQ(WeightsHash(dir_ + "/inprocess/latest.ckpt"), WeightsHash(dir_ + "/dds/latest.ckpt"));
+}
+
 TEST_F(Integration, MismatchingWorkerConfigIsRefused) {
   const std::string cfg = Config("episodes: 400");
   const std::string other = Config("episodes: 400", "num_sds: 50", "other.pbtxt");

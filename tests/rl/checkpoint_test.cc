@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "rl/checkpoint_io.h"
+#include "rl/checkpoint_state.h"
 #include "rl_test_util.h"
 
 namespace uavmec::rl {
@@ -67,6 +68,30 @@ TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdenticall
   EXPECT_EQ(resumed.Weights(1).flight, straight.Weights(1).flight);
   EXPECT_EQ(resumed.Weights(3).alloc, straight.Weights(3).alloc);
   EXPECT_EQ(resumed.version(0), 3);
+}
+
+TEST_F(CheckpointTest, MappoResumesExactly) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig(), "mappo");
+  LearnerCore straight(cfg), stopped(cfg);
+  for (int k = 0; k < 3; ++k) {
+    Round(straight, k);
+    if (k < 2) Round(stopped, k);
+  }
+  WriteCheckpointFile(path_, stopped.ToCheckpoint());
+  const checkpoint::Checkpoint loaded = ReadCheckpointFile(path_);
+  ASSERT_EQ(loaded.algorithm_state().networks_size(), 1);
+  EXPECT_EQ(loaded.algorithm_state().networks(0).name(), "central_critic");
+  EXPECT_GT(loaded.algorithm_state().networks(0).adam().step(), 0);
+  ASSERT_EQ(loaded.agents(0).networks_size(), 2);  // flight and alloc: no critic of its own
+  LearnerCore resumed(cfg);
+  resumed.Restore(loaded);
+  EXPECT_EQ(resumed.ToCheckpoint().SerializeAsString(), loaded.SerializeAsString());
+  Round(resumed, 2);
+  EXPECT_EQ(resumed.Weights(2).flight, straight.Weights(2).flight);
+  EXPECT_EQ(WeightsHash(resumed.ToCheckpoint()), WeightsHash(straight.ToCheckpoint()));
+  // A PPO checkpoint is not MAPPO's.
+  LearnerCore ppo(WithAlgorithm(SmallConfig(), "ppo"));
+  EXPECT_THROW(resumed.Restore(ppo.ToCheckpoint()), std::invalid_argument);
 }
 
 TEST_F(CheckpointTest, TruncatedCorruptedAndForeignFilesFailClearly) {

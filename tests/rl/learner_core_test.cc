@@ -219,3 +219,77 @@ TEST(LearnerCore, ActorWeightsRoundTripAndRefuseOtherShapes) {
 
 }  // namespace
 }  // namespace uavmec::rl
+
+namespace uavmec::rl {
+namespace {
+
+using testing::Rollout;
+using testing::Round;
+using testing::SmallConfig;
+
+// MAPPO's critic sees the joint observation: agent 0's update depends on the other UAVs'
+// observations, which PPO's agent 0 never reads.
+TEST(LearnerCore, MappoAgentsLearnFromTheJointObservation) {
+  for (const char* algo : {"ppo", "mappo"}) {
+    const config::RunConfig cfg = WithAlgorithm(SmallConfig(), algo);
+    LearnerCore a(cfg), b(cfg);
+    auto batch = Rollout(a, 0);
+    auto other = batch;
+    for (float& x : other[1].obs) x *= 0.5f;  // UAV 1 saw something else
+    for (auto& t : batch) a.AddTrajectory(t);
+    for (auto& t : other) b.AddTrajectory(t);
+    ASSERT_EQ(a.UpdateReady().size(), 4u);
+    ASSERT_EQ(b.UpdateReady().size(), 4u);
+    if (std::string(algo) == "ppo") {
+      EXPECT_EQ(a.Weights(0).flight, b.Weights(0).flight) << algo;
+    } else {
+      EXPECT_NE(a.Weights(0).flight, b.Weights(0).flight) << algo;
+    }
+    EXPECT_NE(a.Weights(1).alloc, b.Weights(1).alloc) << algo;  // its own data changed
+  }
+}
+
+// Async MAPPO never trains on a half-joined world: it waits until every UAV of a world is in,
+// updates every agent together, and counts a trajectory whose world never completed.
+TEST(LearnerCore, AsyncMappoUpdatesOnWholeWorldsOnly) {
+  LearnerCore core(
+      WithAlgorithm(SmallConfig("run { sync: false } ppo { max_policy_lag: 1 }"), "mappo"));
+  auto world0 = Rollout(core, 0);
+  auto lone = Rollout(core, 5);  // a world of which only UAV 2 will ever arrive
+  EXPECT_EQ(core.AddTrajectory(lone[2]), "");
+  for (int u = 0; u < 3; ++u) EXPECT_EQ(core.AddTrajectory(world0[u]), "");
+  EXPECT_TRUE(core.UpdateReady().empty());  // UAV 3 of world 0 is missing
+  EXPECT_EQ(core.AddTrajectory(world0[3]), "");
+  const auto stats = core.UpdateReady();
+  ASSERT_EQ(stats.size(), 4u);
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(core.version(u), 1);
+  EXPECT_TRUE(core.UpdateReady().empty());  // the lone trajectory stays pending
+  Round(core, 1);
+  EXPECT_EQ(core.version(0), 2);
+  Round(core, 2);  // version 3: the lone version-0 trajectory is now 3 > 1 versions old
+  EXPECT_EQ(core.drops().at("incomplete_world"), 1);
+  EXPECT_EQ(core.drops().count("stale"), 0u);
+}
+
+TEST(LearnerCore, SyncMappoResultDoesNotDependOnArrivalOrder) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig("run { groups: 2 }"), "mappo");
+  LearnerCore a(cfg), b(cfg);
+  auto g0 = Rollout(a, 0, 0), g1 = Rollout(a, 0, 1);
+  for (int u = 0; u < 4; ++u) {
+    a.AddTrajectory(g0[u]);
+    a.AddTrajectory(g1[u]);
+  }
+  for (int u = 3; u >= 0; --u) {
+    b.AddTrajectory(g1[u]);
+    b.AddTrajectory(g0[u]);
+  }
+  const auto stats = a.UpdateReady();
+  ASSERT_EQ(stats.size(), 4u);
+  EXPECT_EQ(stats[0].samples, 2 * 2 * 6);
+  EXPECT_GT(stats[0].Get("value_loss"), 0.0);
+  ASSERT_EQ(b.UpdateReady().size(), 4u);
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(a.Weights(u).flight, b.Weights(u).flight);
+}
+
+}  // namespace
+}  // namespace uavmec::rl
