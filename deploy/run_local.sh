@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The local launcher: a whole distributed run on this machine over the loopback DDS profile.
-#   deploy/run_local.sh [--algo dppoil|ppo] [--episodes N] [--groups G] [--replicas E]
+#   deploy/run_local.sh [--algo dppoil|ppo|mappo] [--episodes N] [--groups G] [--replicas E]
 #                       [--config F] [--out DIR] [--seed S] [--async] [--sync-lag 0|1]
 # Starts the learner, the expert generator (DPPOIL) and G x N rollout workers as separate
 # processes, one log each in the run folder; shows one live progress line; stops every process
@@ -9,12 +9,12 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin=${UAVMEC_BIN:-$here/build/bin}
-algo=dppoil episodes=4000 groups=1 replicas=16 seed=1 async="" sync_lag=()
+algo_flag=() episodes=4000 groups=1 replicas=16 seed=1 async="" sync_lag=()
 config=$here/deploy/configs/paper.pbtxt
 out=""
 while [ $# -gt 0 ]; do
   case "$1" in
-    --algo) algo=$2; shift 2 ;;
+    --algo) algo_flag=(--algo "$2"); shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
     --groups) groups=$2; shift 2 ;;
     --replicas) replicas=$2; shift 2 ;;
@@ -37,9 +37,12 @@ mkdir -p "$out"
 export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$here/deploy/dds/loopback.xml}
 
 # Validates the config and the overrides once, before anything starts.
+# The algorithm is the config's run.algorithm unless --algo overrides it.
 "$bin/uavmec_learner" --print-config --config "$config" --episodes "$episodes" --replicas "$replicas" \
-  --groups "$groups" --seed "$seed" $async ${sync_lag[@]+"${sync_lag[@]}"} > "$out/config.pbtxt"
+  --groups "$groups" --seed "$seed" $async ${sync_lag[@]+"${sync_lag[@]}"} \
+  ${algo_flag[@]+"${algo_flag[@]}"} > "$out/config.pbtxt"
 uavs=$(awk '/num_uavs:/ {print $2; exit}' "$out/config.pbtxt")
+algo=$(awk '/algorithm:/ {print tolower($2); exit}' "$out/config.pbtxt")
 
 pids=()
 stop_all() {
@@ -54,7 +57,7 @@ on_interrupt() {
 }
 trap on_interrupt INT TERM
 
-"$bin/uavmec_learner" --config "$out/config.pbtxt" --algo "$algo" --run "$run" --out "$out" \
+"$bin/uavmec_learner" --config "$out/config.pbtxt" --run "$run" --out "$out" \
   > "$out/learner.log" 2>&1 &
 learner=$!
 pids+=("$learner")
