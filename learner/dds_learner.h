@@ -1,5 +1,5 @@
 // The learner process's DDS mode: the learning core fed by rollout workers and the expert
-// generator over topics (DESIGN.md). Every inbound sample is validated before use; a bad one is
+// generator over topics (docs/architecture.md). Every inbound sample is validated before use; a bad one is
 // dropped, counted by cause, and logged once per (cause, sender).
 #pragma once
 

@@ -30,7 +30,7 @@ int Run(int argc, char** argv) {
                  "Evaluate the learned policy of this checkpoint (deterministic: Gaussian mean, "
                  "Dirichlet mean); its config is used");
   app.add_option("--config", config_path,
-                 "Run config (protobuf text format); defaults to MODEL.md's");
+                 "Run config (protobuf text format); defaults to docs/model.md's");
   app.add_option("--episodes", episodes, "Episodes to evaluate")
       ->check(CLI::Range(1, 1000000000))
       ->capture_default_str();

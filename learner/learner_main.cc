@@ -24,7 +24,7 @@ int Run(int argc, char** argv) {
   app.add_option("--algo", algo, "Algorithm (overrides run.algorithm, default dppoil)")
       ->check(CLI::IsMember(uavmec::rl::AlgorithmNames()));
   app.add_option("--config", config_path,
-                 "Run config (protobuf text format); defaults to MODEL.md's");
+                 "Run config (protobuf text format); defaults to docs/model.md's");
   app.add_option("--episodes", episodes, "Training episodes (overrides run.episodes)")
       ->check(CLI::Range(1, 1000000000));
   app.add_option("--seed", seed, "Run seed (overrides run.seed)");

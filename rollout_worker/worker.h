@@ -1,4 +1,4 @@
-// The rollout worker (DESIGN.md "Shape"): one UAV's sub-area stepped for E replicas, in lockstep
+// The rollout worker (docs/architecture.md "Processes"): one UAV's sub-area stepped for E replicas, in lockstep
 // with the other workers of its world over UavState, acting with the learner's latest weights and
 // publishing one Trajectory per batch.
 #pragma once

@@ -19,7 +19,7 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The defaults of MODEL.md, all fields present.
+// The defaults of docs/model.md, all fields present.
 RunConfig DefaultConfig();
 
 // Parses protobuf text format; `source` names the input in error messages.

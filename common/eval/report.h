@@ -1,5 +1,5 @@
 // The evaluation report: per UAV and in total, mean, std and 95% confidence interval over
-// episodes of every objective figure (MODEL.md section 4) and of the extrinsic return.
+// episodes of every objective figure (docs/model.md section 4) and of the extrinsic return.
 #pragma once
 
 #include <string>

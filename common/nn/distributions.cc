@@ -165,7 +165,7 @@ void Dirichlet<Scalar>::Sample(const ConstMatrixRef<Scalar>& z, Rng& rng, Matrix
       lg[k] = std::exp(lg[k] - top);
       sum += lg[k];
     }
-    // Clamp to >= 1e-6 and renormalise (MODEL.md section 7).
+    // Clamp to >= 1e-6 and renormalise (docs/model.md section 7).
     double clamped_sum = 0.0;
     for (Eigen::Index k = 0; k < kk; ++k) {
       lg[k] = std::max(lg[k] / sum, kComponentFloor);

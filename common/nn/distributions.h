@@ -1,4 +1,4 @@
-// The two action distributions of MODEL.md section 7, batched over columns (column i is sample i).
+// The two action distributions of docs/model.md section 7, batched over columns (column i is sample i).
 // Each computes what PPO needs: sampling, log-probabilities and entropies, and the gradients of a
 // weighted sum of those w.r.t. the network outputs, to feed Mlp::Backward.
 //

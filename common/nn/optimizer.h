@@ -11,7 +11,7 @@
 namespace uavmec::nn {
 
 struct AdamOptions {
-  double lr = 5e-4;  // MODEL.md section 7, all networks
+  double lr = 5e-4;  // docs/model.md section 7, all networks
   double beta1 = 0.9;
   double beta2 = 0.999;
   double epsilon = 1e-5;  // CleanRL's PPO choice rather than torch's 1e-8
@@ -63,7 +63,7 @@ double GlobalNorm(std::initializer_list<Span<const Scalar>> buffers);
 template <typename Scalar>
 double ClipGradNorm(std::initializer_list<Span<Scalar>> buffers, double max_norm);
 
-inline constexpr double kMaxGradNorm = 0.5;  // MODEL.md section 7
+inline constexpr double kMaxGradNorm = 0.5;  // docs/model.md section 7
 
 extern template class Adam<float>;
 extern template class Adam<double>;

@@ -1,4 +1,4 @@
-// The two policies of one UAV (MODEL.md section 7) with the observation normaliser they read
+// The two policies of one UAV (docs/model.md section 7) with the observation normaliser they read
 // through: what a rollout worker needs and what PolicyWeights carries.
 //   flight: obs -> 64 -> 64 (tanh) -> mean of a 2-D Gaussian, state-independent log-std
 //   alloc:  obs -> 64 -> 64 (tanh) -> z, Dirichlet concentrations softplus(z) + 1e-3

@@ -1,4 +1,4 @@
-// The losses of MODEL.md section 8 and their gradients w.r.t. what the networks output, written
+// The losses of docs/model.md section 8 and their gradients w.r.t. what the networks output, written
 // once, templated on the scalar so the gradient checks run them in double.
 #pragma once
 

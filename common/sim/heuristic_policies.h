@@ -1,4 +1,4 @@
-// The two non-learning policies of MODEL.md: Random (section 9) and the heuristic Expert
+// The two non-learning policies of docs/model.md: Random (section 9) and the heuristic Expert
 // (section 10), the imitation source of DPPOIL.
 #pragma once
 
@@ -26,7 +26,7 @@ class RandomPolicy : public Policy {
 // fairness x feasible over SDs within R of it, feasibility judged with the rate from that point
 // (ties to the lowest SD index). Flight: straight to it, at most d_max. Allocation: f_min / (1 -
 // 1e-3) to connected SDs in increasing f_min order while capacity lasts; the remainder is shared
-// among the SDs so allocated in proportion to their f_min (decision: MODEL.md leaves "the
+// among the SDs so allocated in proportion to their f_min (decision: docs/model.md section 10: the paper leaves "the
 // remainder" unassigned; giving it to the SDs being served shortens their delay and is what r_Res
 // pays for); idle only when nothing is allocated. The simplex is smoothed into the Dirichlet's
 // support: (1 - 1e-3) a2 + 1e-3 / (S + 1).

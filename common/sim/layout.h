@@ -1,4 +1,4 @@
-// The fixed part of a scenario: the sub-area grid and the SD positions (MODEL.md section 1).
+// The fixed part of a scenario: the sub-area grid and the SD positions (docs/model.md section 1).
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// Plain parameters of the simulator (MODEL.md sections 1, 2 and 6). The simulator knows nothing of
+// Plain parameters of the simulator (docs/model.md sections 1, 2 and 6). The simulator knows nothing of
 // protobuf: common/config converts a RunConfig into this struct once.
 #pragma once
 
@@ -61,7 +61,7 @@ struct SimParams {
   double SubAreaHeight() const { return area_m / grid_rows; }
   double MaxSpeed() const { return max_flight_m / slot_s; }
   int AllocDim() const { return max_served + 1; }  // S slots plus the idle component
-  // MODEL.md section 5: 3 + 7K + 3q.
+  // docs/model.md section 5: 3 + 7K + 3q.
   int ObsDim() const { return 3 + 7 * observed_sds + 3 * observed_uavs; }
 };
 

@@ -1,4 +1,4 @@
-// The physics of MODEL.md section 2, as functions named after the formulas.
+// The physics of docs/model.md section 2, as functions named after the formulas.
 #pragma once
 
 #include "sim/params.h"

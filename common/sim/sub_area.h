@@ -1,6 +1,6 @@
 // One UAV's sub-area, stepped for E replicas at once: the unit one rollout worker owns.
 //
-// A slot (MODEL.md section 3) is split where the other UAVs' positions are needed from outside:
+// A slot (docs/model.md section 3) is split where the other UAVs' positions are needed from outside:
 //   Observe(all_positions)      o_t at p_t (needs the other UAVs' p_t)
 //   Step(a1, a2)                connect, allocate, serve, fly: positions become p_{t+1}
 //   FinishSlot(all_next)        U2U term and reward on p_{t+1}, then new tasks for slot t+1
@@ -24,7 +24,7 @@
 
 namespace uavmec::sim {
 
-// Indices of the normalised reward terms (MODEL.md section 6), also the order of
+// Indices of the normalised reward terms (docs/model.md section 6), also the order of
 // SimParams::weights.
 enum RewardTerm { kOff = 0, kNum, kRes, kMove, kComp, kU2u, kNumRewardTerms };
 
@@ -54,7 +54,7 @@ struct SlotRecord {
   double reward = 0;
 };
 
-// Per-episode objective figures of one UAV in one replica (MODEL.md section 4).
+// Per-episode objective figures of one UAV in one replica (docs/model.md section 4).
 struct EpisodeStats {
   int offloads = 0, violations = 0;
   double fairness_total = 0;  // F_total

@@ -34,7 +34,7 @@ Qos Reliable() {
 }
 
 // Transient-local, where what a late joiner receives is set by the durability service's history,
-// not by the writer's history QoS (DDS_NOTES.md).
+// not by the writer's history QoS (docs/architecture.md, "Cyclone facts the code relies on").
 Qos LatestValueWriter() {
   Qos q = Reliable();
   dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);

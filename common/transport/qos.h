@@ -1,5 +1,5 @@
-// QoS of every uavmec endpoint, as named profiles in one place (DESIGN.md "Topics"; the Cyclone
-// facts behind each choice are in DDS_NOTES.md). Readers and writers get their topic's profile by
+// QoS of every uavmec endpoint, as named profiles in one place (docs/architecture.md "Topics and QoS"; the
+// Cyclone facts behind each choice are in its "Cyclone facts the code relies on"). Readers and writers get their topic's profile by
 // default (see topics.h); pass another Qos only in tests.
 #pragma once
 

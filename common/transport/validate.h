@@ -1,4 +1,4 @@
-// Validation of inbound samples (DESIGN.md "Every inbound sample is validated"): lengths consistent
+// Validation of inbound samples (docs/architecture.md "Validation"): lengths consistent
 // with the declared dimensions and with the run's RunInfo, indices in range, no NaN/Inf. A sample
 // that fails is dropped and counted by cause; these helpers say which cause and why, and never
 // throw.

@@ -1,4 +1,4 @@
-// Throughput of the nn library against the arithmetic floor of PERFORMANCE.md: the plain
+// Throughput of the nn library against the arithmetic floor (docs/throughput.md): the plain
 // 64x64 * 64xB float GEMM is measured in the same binary, so the MLP figures can be quoted as a
 // fraction of it (a ratio is stable on a noisy machine, seconds are not). State the build flags
 // (UAVMEC_NATIVE on or off) with any figure.

@@ -1,4 +1,4 @@
-// Steady-state hot paths must not touch the heap (PERFORMANCE.md). This binary compiles the nn
+// Steady-state hot paths must not touch the heap (docs/throughput.md). This binary compiles the nn
 // sources with EIGEN_RUNTIME_NO_MALLOC and assertions on, so any Eigen allocation made while
 // allocation is switched off aborts the test.
 #include <gtest/gtest.h>
