@@ -155,8 +155,8 @@ class Worker {
     all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);
     own_pos_.resize(2 * replicas_);
     obs_.resize(static_cast<size_t>(params_.ObsDim()) * replicas_);
-    a1_.resize(2 * replicas_);
-    a2_.resize(static_cast<size_t>(params_.AllocDim()) * replicas_);
+    flight_.resize(2 * replicas_);
+    alloc_.resize(static_cast<size_t>(params_.AllocDim()) * replicas_);
     reward_.resize(replicas_);
     terms_.resize(sim::kNumRewardTerms * replicas_);
     episode_ids_.resize(replicas_);
@@ -525,10 +525,10 @@ class Worker {
     Gather(0);
     for (int t = 0; t < params_.slots; ++t) {
       sub_.Observe(all_pos_.data(), obs_.data());
-      actor_.Act(obs_.data(), replicas_, &rng, a1_.data(), a2_.data(), recorder_.logp_flight(t),
-                 recorder_.logp_alloc(t));
-      recorder_.RecordActions(t, obs_.data(), a1_.data(), a2_.data());
-      sub_.Step(a1_.data(), a2_.data());
+      actor_.Act(obs_.data(), replicas_, &rng, flight_.data(), alloc_.data(),
+                 recorder_.logp_flight(t), recorder_.logp_alloc(t));
+      recorder_.RecordActions(t, obs_.data(), flight_.data(), alloc_.data());
+      sub_.Step(flight_.data(), alloc_.data());
       PublishState(t + 1);
       Gather(t + 1);
       sub_.FinishSlot(all_pos_.data(), reward_.data(), terms_.data());
@@ -613,7 +613,7 @@ class Worker {
   std::vector<Peer> peers_;
   std::vector<double> all_pos_;  // [uav][replica][x, y]
   std::vector<double> own_pos_;
-  std::vector<float> obs_, a1_, a2_, reward_, terms_;
+  std::vector<float> obs_, flight_, alloc_, reward_, terms_;
   std::vector<int64_t> episode_ids_;
   std::set<std::string> logged_;
 };

@@ -27,29 +27,30 @@ void Actor::Init(Rng& rng, double initial_log_std) {
   log_std_.setConstant(static_cast<float>(initial_log_std));
 }
 
-void Actor::Act(const float* obs, int batch, Rng* rng, float* a1, float* a2, float* logp_flight,
-                float* logp_alloc) {
+void Actor::Act(const float* obs, int batch, Rng* rng, float* flight, float* alloc,
+                float* logp_flight, float* logp_alloc) {
   const Eigen::Map<const Eigen::MatrixXf> raw(obs, obs_dim(), batch);
   obs_norm_.Normalize(raw, &obs_n_);
-  Eigen::Map<Eigen::MatrixXf> out1(a1, kFlightDim, batch), out2(a2, alloc_dim(), batch);
+  Eigen::Map<Eigen::MatrixXf> flight_out(flight, kFlightDim, batch),
+      alloc_out(alloc, alloc_dim(), batch);
   const auto mean = flight_.Forward(obs_n_);
   if (rng) {
-    nn::DiagGaussian<float>::Sample(mean, log_std_, *rng, &a1_);
-    out1 = a1_;
-    nn::DiagGaussian<float>::LogProb(mean, log_std_, a1_, &logp_);
+    nn::DiagGaussian<float>::Sample(mean, log_std_, *rng, &flight_sample_);
+    flight_out = flight_sample_;
+    nn::DiagGaussian<float>::LogProb(mean, log_std_, flight_sample_, &logp_);
     if (logp_flight) Eigen::Map<Eigen::RowVectorXf>(logp_flight, batch) = logp_;
   } else {
-    out1 = mean;
+    flight_out = mean;
   }
   const auto z = alloc_.Forward(obs_n_);
   if (rng) {
-    nn::Dirichlet<float>::Sample(z, *rng, &a2_);
-    out2 = a2_;
-    nn::Dirichlet<float>::LogProb(z, a2_, &logp_);
+    nn::Dirichlet<float>::Sample(z, *rng, &alloc_sample_);
+    alloc_out = alloc_sample_;
+    nn::Dirichlet<float>::LogProb(z, alloc_sample_, &logp_);
     if (logp_alloc) Eigen::Map<Eigen::RowVectorXf>(logp_alloc, batch) = logp_;
   } else {
-    nn::Dirichlet<float>::Mean(z, &a2_);
-    out2 = a2_;
+    nn::Dirichlet<float>::Mean(z, &alloc_sample_);
+    alloc_out = alloc_sample_;
   }
 }
 

@@ -31,7 +31,7 @@ class Actor {
   // Acts for `batch` raw observations (obs_dim x batch, column-major). With rng it samples and
   // writes the behaviour log-probs; without (rng == nullptr) it acts deterministically with the
   // Gaussian mean and the Dirichlet mean, and logp_* may be null.
-  void Act(const float* obs, int batch, Rng* rng, float* a1, float* a2, float* logp_flight,
+  void Act(const float* obs, int batch, Rng* rng, float* flight, float* alloc, float* logp_flight,
            float* logp_alloc);
 
   ActorWeights ExportWeights(int uav, std::int64_t version) const;
@@ -48,7 +48,7 @@ class Actor {
   nn::Mlp<float> flight_, alloc_;
   Eigen::VectorXf log_std_;
   nn::RunningMeanStd obs_norm_;
-  Eigen::MatrixXf obs_n_, a1_, a2_;
+  Eigen::MatrixXf obs_n_, flight_sample_, alloc_sample_;
   Eigen::RowVectorXf logp_;
 };
 

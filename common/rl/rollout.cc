@@ -70,8 +70,8 @@ void TrajectoryRecorder::Finish(const sim::SubAreaBatch& sub) {
     CopyEpisodeStats(sub.stats(r), &t_.episode[r * kNumEpisodeFields]);
 }
 
-void LearnedPolicy::Act(sim::SubAreaBatch& sub, const float* obs, float* a1, float* a2) {
-  actor_->Act(obs, sub.replicas(), nullptr, a1, a2, nullptr, nullptr);
+void LearnedPolicy::Act(sim::SubAreaBatch& sub, const float* obs, float* flight, float* alloc) {
+  actor_->Act(obs, sub.replicas(), nullptr, flight, alloc, nullptr, nullptr);
 }
 
 std::vector<ExpertSamples> CollectExpertSamples(const sim::SimParams& params,

@@ -51,7 +51,7 @@ void CopyEpisodeStats(const sim::EpisodeStats& s, float* out);  // kNumEpisodeFi
 class LearnedPolicy : public sim::Policy {
  public:
   explicit LearnedPolicy(std::unique_ptr<Actor> actor) : actor_(std::move(actor)) {}
-  void Act(sim::SubAreaBatch& sub, const float* obs, float* a1, float* a2) override;
+  void Act(sim::SubAreaBatch& sub, const float* obs, float* flight, float* alloc) override;
 
  private:
   std::unique_ptr<Actor> actor_;
