@@ -151,6 +151,7 @@ class DdsLearner {
     info->groups = cfg_.run().groups();
     info->sync_mode = cfg_.run().sync();
     info->sync_lag = static_cast<std::uint32_t>(cfg_.run().sync_lag());
+    info->actor_kind = static_cast<std::uint32_t>(rl::ActorKindOf(cfg_.run().algorithm()));
     const std::string text = config::ConfigToText(cfg_);
     if (text.size() >= sizeof info->config_text)
       throw std::runtime_error("config text exceeds the RunInfo bound");

@@ -66,9 +66,7 @@ int Run(int argc, char** argv) {
     make_policy =
         [core,
          config](const uavmec::sim::SubAreaBatch& sub) -> std::unique_ptr<uavmec::sim::Policy> {
-      auto actor = std::make_unique<uavmec::rl::Actor>(
-          core->obs_dim(), core->alloc_dim(), config.network().hidden(), config.network().layers());
-      actor->ImportWeights(core->Weights(sub.uav()));
+      auto actor = core->NewActor(sub.uav());
       return std::make_unique<uavmec::rl::LearnedPolicy>(std::move(actor));
     };
   } else {

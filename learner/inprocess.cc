@@ -50,7 +50,7 @@ int RunInProcess(const LearnerOptions& o) {
   std::vector<std::int64_t> actor_versions(params.num_uavs);
   for (int u = 0; u < params.num_uavs; ++u) {
     actors.emplace_back(params.ObsDim(), params.AllocDim(), cfg.network().hidden(),
-                        cfg.network().layers());
+                        cfg.network().layers(), rl::ActorKindOf(cfg.run().algorithm()));
     actors.back().ImportWeights(core.Weights(u));
     actor_versions[u] = core.version(u);
     recorders.emplace_back(u, replicas, params.slots, params.ObsDim(), params.AllocDim());
@@ -70,6 +70,7 @@ int RunInProcess(const LearnerOptions& o) {
       for (int u = 0; u < params.num_uavs; ++u) {
         recorders[u].Begin(g, first, actor_versions[u], fragment);
         sampling[u].Seed(rl::SamplingSeed(seed, first, u));
+        actors[u].set_exploration(rl::ExplorationAt(cfg, actor_versions[u]));
       }
       while (!world.Done()) {
         const int slot = world.sub(0).slot();

@@ -15,6 +15,7 @@
 #include "base/rng.h"
 #include "config/config.h"
 #include "rl/actor.h"
+#include "rl/algorithm.h"
 #include "rl/rollout.h"
 #include "sim/layout.h"
 #include "sim/sub_area.h"
@@ -130,6 +131,7 @@ class Worker {
   Worker(const WorkerOptions& o, const config::RunConfig& cfg, const uavmec_RunInfo& info,
          const transport::RunSession& session)
       : o_(o),
+        cfg_(cfg),
         params_(config::ToSimParams(cfg)),
         layout_(sim::Layout::Generate(params_)),
         dims_(transport::RunDims::FromRunInfo(info)),
@@ -140,8 +142,8 @@ class Worker {
         seed_(cfg.run().seed()),
         peer_timeout_(Seconds(cfg.run().peer_timeout_s())),
         sub_(params_, layout_, o.uav, replicas_),
-        actor_(params_.ObsDim(), params_.AllocDim(), cfg.network().hidden(),
-               cfg.network().layers()),
+        actor_(params_.ObsDim(), params_.AllocDim(), cfg.network().hidden(), cfg.network().layers(),
+               static_cast<rl::ActorKind>(info.actor_kind)),
         recorder_(o.uav, replicas_, params_.slots, params_.ObsDim(), params_.AllocDim()),
         weights_reader_(session.subscriber()),
         state_reader_(session.subscriber()),
@@ -520,6 +522,7 @@ class Worker {
     needed_slot_ = 0;
     sub_.Reset(seed_, episode_ids_.data());
     Rng rng(rl::SamplingSeed(seed_, first, o_.uav));
+    actor_.set_exploration(rl::ExplorationAt(cfg_, version));
     recorder_.Begin(o_.group, first, version, fragment_seq_);
     PublishState(0);
     Gather(0);
@@ -576,6 +579,7 @@ class Worker {
   }
 
   const WorkerOptions& o_;
+  config::RunConfig cfg_;
   const sim::SimParams params_;
   const sim::Layout layout_;
   const transport::RunDims dims_;

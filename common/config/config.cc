@@ -247,7 +247,9 @@ RunConfig RolloutPart(const RunConfig& c) {
   r.clear_ppo();
   r.clear_gail();
   r.clear_mappo();
-  // Every algorithm so far plays the same actor, so workers need not know which one learns.
+  r.clear_ddpg();
+  // Workers learn the actor kind it implies from RunInfo, so a learner's --algo needs no other
+  // config file.
   r.mutable_run()->clear_algorithm();
   r.mutable_run()->clear_episodes();
   r.mutable_run()->clear_name();

@@ -1,5 +1,7 @@
 #include "rl/actor.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -7,6 +9,18 @@
 #include "nn/init.h"
 
 namespace uavmec::rl {
+namespace {
+
+// Writes the normalised point e / sum into col, every component at least 1e-6 (renormalised), so
+// that a float allocation always lies strictly inside the simplex, as the Dirichlet's samples do.
+template <typename Col>
+void StoreSimplex(double* e, double sum, int k, Col col) {
+  double total = 0;
+  for (int c = 0; c < k; ++c) total += e[c] = std::max(e[c] / sum, 1e-6);
+  for (int c = 0; c < k; ++c) col[c] = static_cast<float>(e[c] / total);
+}
+
+}  // namespace
 
 std::vector<int> LayerSizes(int input, int hidden, int layers, int output) {
   std::vector<int> sizes{input};
@@ -15,11 +29,13 @@ std::vector<int> LayerSizes(int input, int hidden, int layers, int output) {
   return sizes;
 }
 
-Actor::Actor(int obs_dim, int alloc_dim, int hidden, int layers)
-    : flight_(LayerSizes(obs_dim, hidden, layers, kFlightDim)),
+Actor::Actor(int obs_dim, int alloc_dim, int hidden, int layers, ActorKind kind)
+    : kind_(kind),
+      flight_(LayerSizes(obs_dim, hidden, layers, kFlightDim)),
       alloc_(LayerSizes(obs_dim, hidden, layers, alloc_dim)),
       log_std_(Eigen::VectorXf::Zero(kFlightDim)),
-      obs_norm_(obs_dim) {}
+      obs_norm_(obs_dim),
+      simplex_(alloc_dim) {}
 
 void Actor::Init(Rng& rng, double initial_log_std) {
   flight_.InitOrthogonal(rng, nn::kPolicyHeadGain);
@@ -33,6 +49,12 @@ void Actor::Act(const float* obs, int batch, Rng* rng, float* flight, float* all
   obs_norm_.Normalize(raw, &obs_n_);
   Eigen::Map<Eigen::MatrixXf> flight_out(flight, kFlightDim, batch),
       alloc_out(alloc, alloc_dim(), batch);
+  if (kind_ == ActorKind::kDeterministic) {
+    ActDeterministic(batch, rng, &flight_out, &alloc_out);
+    if (rng && logp_flight) Eigen::Map<Eigen::RowVectorXf>(logp_flight, batch).setZero();
+    if (rng && logp_alloc) Eigen::Map<Eigen::RowVectorXf>(logp_alloc, batch).setZero();
+    return;
+  }
   const auto mean = flight_.Forward(obs_n_);
   if (rng) {
     nn::DiagGaussian<float>::Sample(mean, log_std_, *rng, &flight_sample_);
@@ -54,15 +76,61 @@ void Actor::Act(const float* obs, int batch, Rng* rng, float* flight, float* all
   }
 }
 
+void Actor::ActDeterministic(int batch, Rng* rng, Eigen::Map<Eigen::MatrixXf>* flight_out,
+                             Eigen::Map<Eigen::MatrixXf>* alloc_out) {
+  const int k = alloc_dim();
+  const bool explore = rng != nullptr;
+  if (explore && exploration_.uniform) {
+    // Warm-up: the Random baseline's actions, from the same stream.
+    for (int i = 0; i < batch; ++i) {
+      for (int d = 0; d < kFlightDim; ++d) {
+        (*flight_out)(d, i) = static_cast<float>(rng->Uniform(-1.0, 1.0));
+      }
+      double sum = 0;
+      for (int c = 0; c < k; ++c) sum += simplex_[c] = -std::log1p(-rng->Uniform());
+      StoreSimplex(simplex_.data(), sum, k, alloc_out->col(i));
+    }
+    return;
+  }
+  const auto pre = flight_.Forward(obs_n_);
+  for (int i = 0; i < batch; ++i) {
+    for (int d = 0; d < kFlightDim; ++d) {
+      double a = std::tanh(static_cast<double>(pre(d, i)));
+      if (explore && exploration_.flight_sigma > 0) {
+        a = std::clamp(a + exploration_.flight_sigma * rng->Normal(), -1.0, 1.0);
+      }
+      (*flight_out)(d, i) = static_cast<float>(a);
+    }
+  }
+  const auto z = alloc_.Forward(obs_n_);
+  double* e = simplex_.data();
+  for (int i = 0; i < batch; ++i) {
+    double top = -INFINITY;
+    for (int c = 0; c < k; ++c) {
+      e[c] = z(c, i);
+      if (explore && exploration_.alloc_logit_sigma > 0) {
+        e[c] += exploration_.alloc_logit_sigma * rng->Normal();
+      }
+      top = std::max(top, e[c]);
+    }
+    double sum = 0;
+    for (int c = 0; c < k; ++c) sum += e[c] = std::exp(e[c] - top);
+    StoreSimplex(e, sum, k, alloc_out->col(i));
+  }
+}
+
 ActorWeights Actor::ExportWeights(int uav, std::int64_t version) const {
   ActorWeights w;
+  w.kind = kind_;
   w.uav = uav;
   w.version = version;
   w.flight_sizes = flight_.sizes();
   w.alloc_sizes = alloc_.sizes();
   const auto fp = flight_.params();
   w.flight.assign(fp.begin(), fp.end());
-  w.flight.insert(w.flight.end(), log_std_.data(), log_std_.data() + log_std_.size());
+  if (kind_ == ActorKind::kStochastic) {
+    w.flight.insert(w.flight.end(), log_std_.data(), log_std_.data() + log_std_.size());
+  }
   const auto ap = alloc_.params();
   w.alloc.assign(ap.begin(), ap.end());
   w.obs_mean.resize(obs_dim());
@@ -75,10 +143,18 @@ ActorWeights Actor::ExportWeights(int uav, std::int64_t version) const {
 }
 
 void Actor::ImportWeights(const ActorWeights& w) {
+  if (w.kind != kind_) {
+    throw std::invalid_argument(
+        std::string("actor weights: a ") +
+        (w.kind == ActorKind::kDeterministic ? "deterministic" : "stochastic") +
+        " actor's, this actor is " +
+        (kind_ == ActorKind::kDeterministic ? "deterministic" : "stochastic"));
+  }
+  const std::size_t log_std_size = kind_ == ActorKind::kStochastic ? kFlightDim : 0;
   if (w.flight_sizes != flight_.sizes() || w.alloc_sizes != alloc_.sizes()) {
     throw std::invalid_argument("actor weights: layer sizes differ from this actor's");
   }
-  if (w.flight.size() != flight_.num_params() + kFlightDim ||
+  if (w.flight.size() != flight_.num_params() + log_std_size ||
       w.alloc.size() != alloc_.num_params() ||
       w.obs_mean.size() != static_cast<std::size_t>(obs_dim()) ||
       w.obs_var.size() != static_cast<std::size_t>(obs_dim())) {

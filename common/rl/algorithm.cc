@@ -5,9 +5,12 @@
 #include <stdexcept>
 
 #include "config/config.h"
+#include "rl/ddpg.h"
 #include "rl/dppoil.h"
+#include "rl/maddpg.h"
 #include "rl/mappo.h"
 #include "rl/ppo.h"
+#include "rl/worlds.h"
 
 namespace uavmec::rl {
 
@@ -31,6 +34,29 @@ double UpdateStats::Get(const std::string& name) const {
 bool UpdateStats::Has(const std::string& name) const {
   return std::any_of(values_.begin(), values_.end(),
                      [&](const auto& nv) { return nv.first == name; });
+}
+
+JoinedWorlds JoinWorlds(const Round& round, int num_uavs) {
+  JoinedWorlds j;
+  for (const Round::Batch& b : round.batches) {
+    for (const Trajectory* t : b.trajectories) {
+      const auto [it, added] = j.index.emplace(std::make_pair(t->group, t->first_episode),
+                                               static_cast<int>(j.members.size()));
+      if (added) j.members.emplace_back(num_uavs, nullptr);
+      const Trajectory*& slot = j.members[it->second][t->uav];
+      if (slot != nullptr) throw std::logic_error("a UAV twice in one world of a round");
+      slot = t;
+    }
+  }
+  for (const auto& [key, w] : j.index) {
+    for (int u = 0; u < num_uavs; ++u) {
+      if (j.members[w][u] == nullptr) {
+        throw std::logic_error("group " + std::to_string(key.first) + " episode " +
+                               std::to_string(key.second) + " lacks uav " + std::to_string(u));
+      }
+    }
+  }
+  return j;
 }
 
 AgentLayout AgentLayout::FromConfig(const config::RunConfig& config) {
@@ -73,6 +99,28 @@ config::Run::Algorithm ParseAlgorithm(const std::string& name) {
   throw std::invalid_argument("unknown algorithm '" + name + "' (expected one of " + known + ")");
 }
 
+ActorKind ActorKindOf(config::Run::Algorithm algorithm) {
+  return algorithm == config::Run::DDPG || algorithm == config::Run::MADDPG
+             ? ActorKind::kDeterministic
+             : ActorKind::kStochastic;
+}
+
+Exploration ExplorationAt(const config::RunConfig& config, std::int64_t version) {
+  const config::Exploration& x = config.exploration();
+  const double episodes =
+      static_cast<double>(version) * config.run().groups() * config.run().replicas();
+  Exploration e;
+  e.uniform = episodes * config.scenario().slots() < static_cast<double>(x.warmup_transitions());
+  double scale = 1.0;
+  if (x.sigma_decay_episodes() > 0) {
+    const double progress = std::min(1.0, episodes / static_cast<double>(x.sigma_decay_episodes()));
+    scale = 1.0 - (1.0 - x.final_sigma_fraction()) * progress;
+  }
+  e.flight_sigma = x.flight_sigma() * scale;
+  e.alloc_logit_sigma = x.alloc_logit_sigma() * scale;
+  return e;
+}
+
 std::unique_ptr<Algorithm> MakeAlgorithm(const config::RunConfig& config,
                                          const AgentLayout& layout) {
   switch (config.run().algorithm()) {
@@ -82,6 +130,10 @@ std::unique_ptr<Algorithm> MakeAlgorithm(const config::RunConfig& config,
       return std::make_unique<Ppo>(config, layout);
     case config::Run::MAPPO:
       return std::make_unique<Mappo>(config, layout);
+    case config::Run::DDPG:
+      return std::make_unique<Ddpg>(config, layout);
+    case config::Run::MADDPG:
+      return std::make_unique<Maddpg>(config, layout);
   }
   throw std::invalid_argument("run.algorithm: no implementation for " +
                               AlgorithmName(config.run().algorithm()));

@@ -22,6 +22,7 @@
 
 #include "checkpoint.pb.h"
 #include "config.pb.h"
+#include "rl/actor.h"
 #include "rl/trajectory.h"
 
 namespace uavmec::rl {
@@ -113,6 +114,15 @@ std::string AlgorithmName(config::Run::Algorithm algorithm);
 config::Run::Algorithm ParseAlgorithm(const std::string& name);
 // Every known name, for help texts.
 std::vector<std::string> AlgorithmNames();
+
+// The actor the run's algorithm trains and its workers play.
+ActorKind ActorKindOf(config::Run::Algorithm algorithm);
+
+// How a deterministic actor explores on a batch played with weights `version`: uniform random
+// actions while the UAV's transitions so far (version x groups x replicas x slots) are under
+// exploration.warmup_transitions, then the configured noise on its decay schedule. Workers and
+// the in-process driver both call it, so a sync run stays bit-reproducible.
+Exploration ExplorationAt(const config::RunConfig& config, std::int64_t version);
 
 std::unique_ptr<Algorithm> MakeAlgorithm(const config::RunConfig& config,
                                          const AgentLayout& layout);

@@ -66,7 +66,7 @@ void SaveNetworks(const std::vector<NetworkState>& nets,
     const auto p = net.mlp->params();
     n->mutable_params()->Add(p.begin(), p.end());
     n->mutable_params()->Add(net.extra, net.extra + net.extra_size);
-    SaveAdam(*net.adam, n->mutable_adam());
+    if (net.adam) SaveAdam(*net.adam, n->mutable_adam());
   }
 }
 
@@ -102,7 +102,7 @@ void LoadNetworks(const google::protobuf::RepeatedPtrField<checkpoint::Network>&
     const auto mlp_end = n.params().begin() + static_cast<long>(net.mlp->num_params());
     std::copy(n.params().begin(), mlp_end, net.mlp->params().begin());
     std::copy(mlp_end, n.params().end(), net.extra);
-    LoadAdam(n.adam(), net.adam, who + " " + net.name);
+    if (net.adam) LoadAdam(n.adam(), net.adam, who + " " + net.name);
   }
 }
 

@@ -31,7 +31,7 @@ void LoadRng(const google::protobuf::RepeatedField<std::uint64_t>& in, Rng* rng,
 struct NetworkState {
   const char* name;
   nn::Mlp<float>* mlp;
-  nn::Adam<float>* adam;
+  nn::Adam<float>* adam;   // null for a network without an optimiser (a target network)
   float* extra = nullptr;  // extra_size parameters stored after the Mlp's
   int extra_size = 0;
 };

@@ -11,6 +11,9 @@
 #include "rl/checkpoint_state.h"
 
 namespace uavmec::rl {
+namespace {
+constexpr std::int64_t kMaxWorldWaitVersions = 8;
+}  // namespace
 
 config::RunConfig WithAlgorithm(config::RunConfig config, const std::string& name) {
   config.mutable_run()->set_algorithm(ParseAlgorithm(name));
@@ -177,12 +180,17 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
   // Workers can outpace the learner: data that aged past the algorithm's policy lag while it
   // waited is dropped (and counted) here too, not only on arrival. For an algorithm that joins
   // worlds in async mode, that is a trajectory whose world never completed.
-  const char* aged_cause =
-      algorithm_->joins_worlds() && !config_.run().sync() ? "incomplete_world" : "stale";
+  // An off-policy algorithm takes data of any age, but a trajectory does not wait for its world
+  // longer than kMaxWorldWaitVersions.
+  const bool waits_for_worlds = algorithm_->joins_worlds() && !config_.run().sync();
+  const char* aged_cause = waits_for_worlds ? "incomplete_world" : "stale";
+  const std::int64_t max_age = waits_for_worlds
+                                   ? std::min(algorithm_->max_policy_lag(), kMaxWorldWaitVersions)
+                                   : algorithm_->max_policy_lag();
   for (int a = 0; a < layout_.num_agents(); ++a) {
     auto& p = pending_[a];
     const auto stale = std::remove_if(p.begin(), p.end(), [&](const Trajectory& t) {
-      return versions_[a] - t.policy_version > algorithm_->max_policy_lag();
+      return versions_[a] - t.policy_version > max_age;
     });
     if (stale != p.end()) drops_[aged_cause] += p.end() - stale;
     p.erase(stale, p.end());
@@ -225,6 +233,14 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
 ActorWeights LearnerCore::Weights(int uav) const {
   const int agent = layout_.AgentOf(uav);
   return algorithm_->Weights(agent, uav, versions_.at(agent));
+}
+
+std::unique_ptr<Actor> LearnerCore::NewActor(int uav) const {
+  auto actor =
+      std::make_unique<Actor>(layout_.obs_dim, layout_.alloc_dim, config_.network().hidden(),
+                              config_.network().layers(), ActorKindOf(config_.run().algorithm()));
+  actor->ImportWeights(Weights(uav));
+  return actor;
 }
 
 std::int64_t LearnerCore::min_version() const {

@@ -62,6 +62,8 @@ class LearnerCore {
 
   // Current weights for `uav` (with sharing, the shared agent's, under that uav).
   ActorWeights Weights(int uav) const;
+  // An actor of the run's kind and sizes holding Weights(uav): what a worker or an evaluator plays.
+  std::unique_ptr<Actor> NewActor(int uav) const;
   std::int64_t version(int uav) const { return versions_.at(layout_.AgentOf(uav)); }
   std::int64_t min_version() const;
 

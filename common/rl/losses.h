@@ -1,5 +1,5 @@
-// The losses of docs/model.md section 8 and their gradients w.r.t. what the networks output, written
-// once, templated on the scalar so the gradient checks run them in double.
+// The losses of docs/model.md section 8 and their gradients w.r.t. what the networks output,
+// written once, templated on the scalar so the gradient checks run them in double.
 #pragma once
 
 #include <Eigen/Core>

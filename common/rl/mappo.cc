@@ -8,6 +8,7 @@
 #include "nn/init.h"
 #include "rl/losses.h"
 #include "rl/ppo_util.h"
+#include "rl/worlds.h"
 
 namespace uavmec::rl {
 
@@ -30,27 +31,8 @@ Mappo::Mappo(const config::RunConfig& config, const AgentLayout& layout)
 void Mappo::JoinWorlds(const Round& round) {
   const int n = layout_.num_uavs, obs_dim = layout_.obs_dim;
   const int replicas = layout_.replicas, slots = layout_.slots;
-  // Worlds numbered in the order the round lists them, which the core fixes.
-  std::map<std::pair<int, std::int64_t>, int> world_of;
-  std::vector<std::vector<const Trajectory*>> members;
-  for (const Round::Batch& b : round.batches) {
-    for (const Trajectory* t : b.trajectories) {
-      const auto [it, added] =
-          world_of.emplace(std::make_pair(t->group, t->first_episode), members.size());
-      if (added) members.emplace_back(n, nullptr);
-      const Trajectory*& slot = members[it->second][t->uav];
-      if (slot != nullptr) throw std::logic_error("MAPPO: a UAV twice in one world of a round");
-      slot = t;
-    }
-  }
-  for (const auto& [key, w] : world_of) {
-    for (int u = 0; u < n; ++u) {
-      if (members[w][u] == nullptr) {
-        throw std::logic_error("MAPPO: group " + std::to_string(key.first) + " episode " +
-                               std::to_string(key.second) + " lacks uav " + std::to_string(u));
-      }
-    }
-  }
+  const JoinedWorlds joined = rl::JoinWorlds(round, n);
+  const auto& members = joined.members;
   const int worlds = static_cast<int>(members.size());
   joint_columns_ = worlds * replicas * slots;
   joint_obs_.resize(n * obs_dim, joint_columns_);
@@ -70,7 +52,7 @@ void Mappo::JoinWorlds(const Round& round) {
   for (std::size_t i = 0; i < round.batches.size(); ++i) {
     auto& sources = sources_[i];
     for (const Trajectory* t : round.batches[i].trajectories) {
-      const int w = world_of.at({t->group, t->first_episode});
+      const int w = joined.IndexOf(*t);
       for (int r = 0; r < t->replicas; ++r) {
         for (int s = 0; s < slots; ++s) {
           sources.push_back({(w * replicas + r) * slots + s, t->uav});

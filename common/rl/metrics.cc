@@ -80,12 +80,21 @@ std::string ProgressLine(const RoundMetrics& m, std::int64_t total_episodes) {
   auto figure = [&s](const char* name) { return s.Has(name) ? s.Get(name) : 0.0; };
   int n = std::snprintf(
       buf, sizeof buf,
-      "episodes %lld/%lld  %.1f ep/s  v%lld  return %.1f  offloads %.1f  viol %.1f  vloss %.3g  "
-      "kl %.3g/%.3g  ent %.2f/%.2f",
+      "episodes %lld/%lld  %.1f ep/s  v%lld  return %.1f  offloads %.1f  viol %.1f",
       static_cast<long long>(m.episodes), static_cast<long long>(total_episodes), m.episodes_per_s,
-      static_cast<long long>(m.version), e[kExtrinsicReturn], e[kOffloads], e[kViolations],
-      figure("value_loss"), figure("approx_kl_flight"), figure("approx_kl_alloc"),
-      figure("entropy_flight"), figure("entropy_alloc"));
+      static_cast<long long>(m.version), e[kExtrinsicReturn], e[kOffloads], e[kViolations]);
+  auto append = [&](const char* fmt, auto... args) {
+    if (n > 0 && n < static_cast<int>(sizeof buf))
+      n += std::snprintf(buf + n, sizeof buf - n, fmt, args...);
+  };
+  if (s.Has("critic_loss")) {
+    append("  qloss %.3g  Q %.3g  steps %.0f", figure("critic_loss"), figure("actor_q"),
+           figure("gradient_steps"));
+  } else {
+    append("  vloss %.3g  kl %.3g/%.3g  ent %.2f/%.2f", figure("value_loss"),
+           figure("approx_kl_flight"), figure("approx_kl_alloc"), figure("entropy_flight"),
+           figure("entropy_alloc"));
+  }
   if (s.Has("disc_accuracy") && n > 0 && n < static_cast<int>(sizeof buf)) {
     n += std::snprintf(buf + n, sizeof buf - n, "  D-acc %.2f  alpha %.2f", figure("disc_accuracy"),
                        figure("alpha"));

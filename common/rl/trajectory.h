@@ -140,14 +140,20 @@ struct ExpertSamples : StepDims {
   std::vector<float> alloc;   // alloc_dim x count
 };
 
+// What a UAV's actor is (docs/model.md section 7 and 9): the PPO family's stochastic policies
+// (a Gaussian over the flight action, a Dirichlet over the allocation) or DDPG's deterministic
+// ones (tanh flight, softmax allocation). The values travel in RunInfo and PolicyWeights.
+enum class ActorKind { kStochastic = 0, kDeterministic = 1 };
+
 // Flat actor weights of one UAV at one version: what PolicyWeights carries.
 struct ActorWeights {
+  ActorKind kind = ActorKind::kStochastic;
   int uav = 0;
   std::int64_t version = 0;
   std::vector<int> flight_sizes, alloc_sizes;  // layer sizes, input first
-  std::vector<float> flight;                   // Mlp params, then the log-std (flight_dim)
-  std::vector<float> alloc;                    // Mlp params
-  std::vector<float> obs_mean, obs_var;        // observation normaliser
+  std::vector<float> flight;  // Mlp params, then (stochastic only) the log-std (flight_dim)
+  std::vector<float> alloc;   // Mlp params
+  std::vector<float> obs_mean, obs_var;  // observation normaliser
 };
 
 }  // namespace uavmec::rl

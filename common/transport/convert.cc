@@ -170,6 +170,7 @@ void BindWeights(const rl::ActorWeights& w, WeightsScratch* keep, uavmec_PolicyW
   *out = uavmec_PolicyWeights{};
   out->uav = ToU32(w.uav, "uav");
   out->version = ToU32(w.version, "version");
+  out->actor_kind = static_cast<uint32_t>(w.kind);
   keep->flight_shape.clear();
   keep->alloc_shape.clear();
   for (int s : w.flight_sizes) keep->flight_shape.push_back(ToU32(s, "flight_shape"));
@@ -184,6 +185,7 @@ void BindWeights(const rl::ActorWeights& w, WeightsScratch* keep, uavmec_PolicyW
 
 rl::ActorWeights ToWeights(const uavmec_PolicyWeights& s) {
   rl::ActorWeights w;
+  w.kind = static_cast<rl::ActorKind>(s.actor_kind);
   w.uav = static_cast<int>(s.uav);
   w.version = s.version;
   CopyOutAs(s.flight_shape, &w.flight_sizes);

@@ -1,6 +1,7 @@
-// QoS of every uavmec endpoint, as named profiles in one place (docs/architecture.md "Topics and QoS"; the
-// Cyclone facts behind each choice are in its "Cyclone facts the code relies on"). Readers and writers get their topic's profile by
-// default (see topics.h); pass another Qos only in tests.
+// QoS of every uavmec endpoint, as named profiles in one place (docs/architecture.md "Topics and
+// QoS"; the Cyclone facts behind each choice are in its "Cyclone facts the code relies on").
+// Readers and writers get their topic's profile by default (see topics.h); pass another Qos only in
+// tests.
 #pragma once
 
 #include <dds/dds.h>

@@ -2,9 +2,9 @@
 // read-only views of received sequences.
 //
 // Why a helper: a sequence with _length > 0 and _buffer == NULL crashes dds_write inside the
-// serialiser (docs/architecture.md, "Cyclone facts the code relies on"), and one bound to caller storage must never be freed by DDS.
-// BindSequence is the only way the transport code fills an outbound sequence, and it refuses both
-// mistakes.
+// serialiser (docs/architecture.md, "Cyclone facts the code relies on"), and one bound to caller
+// storage must never be freed by DDS. BindSequence is the only way the transport code fills an
+// outbound sequence, and it refuses both mistakes.
 #pragma once
 
 #include <cstddef>

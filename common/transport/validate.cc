@@ -53,6 +53,7 @@ RunDims RunDims::FromRunInfo(const uavmec_RunInfo& info) {
   d.alloc_dim = info.alloc_dim;
   d.slots = info.slots;
   d.replicas = info.replicas;
+  d.actor_kind = info.actor_kind;
   return d;
 }
 
@@ -66,7 +67,8 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info) {
       .Dim("slots", info.slots, uavmec_kMaxSlots)
       .Dim("replicas", info.replicas, uavmec_kMaxReplicas)
       .Dim("slots x replicas", uint64_t{info.slots} * info.replicas, uavmec_kMaxSteps)
-      .Below("sync_lag", info.sync_lag, 2);
+      .Below("sync_lag", info.sync_lag, 2)
+      .Below("actor_kind", info.actor_kind, 2);
   return c;
 }
 
@@ -135,7 +137,7 @@ void CheckShape(SampleCheck* c, std::string_view field, const dds_sequence_uint3
 
 SampleCheck CheckPolicyWeights(const uavmec_PolicyWeights& w, const RunDims& dims) {
   SampleCheck c;
-  c.Below("uav", w.uav, dims.num_uavs);
+  c.Below("uav", w.uav, dims.num_uavs).Equal("actor_kind", w.actor_kind, dims.actor_kind);
   CheckShape(&c, "flight_shape", w.flight_shape, dims.obs_dim, dims.flight_dim);
   CheckShape(&c, "alloc_shape", w.alloc_shape, dims.obs_dim, dims.alloc_dim);
   c.Dim("flight_params", w.flight_params._length, uavmec_kMaxActorParams)

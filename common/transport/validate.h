@@ -142,6 +142,7 @@ struct RunDims {
   uint32_t alloc_dim = 0;
   uint32_t slots = 0;
   uint32_t replicas = 0;
+  uint32_t actor_kind = 0;
 
   static RunDims FromRunInfo(const uavmec_RunInfo& info);
   uint32_t steps() const { return slots * replicas; }
@@ -155,9 +156,9 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info);
 // sequence of the length its dims imply; floats finite; done flags 0/1.
 SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims);
 
-// PolicyWeights: uav < num_uavs; each shape has >= 2 widths, starts at obs_dim and ends at
-// flight_dim / alloc_dim; parameters non-empty and finite; obs_mean / obs_var of obs_dim, finite,
-// var >= 0.
+// PolicyWeights: uav < num_uavs; actor_kind as RunInfo's; each shape has >= 2 widths, starts at
+// obs_dim and ends at flight_dim / alloc_dim; parameters non-empty and finite; obs_mean / obs_var
+// of obs_dim, finite, var >= 0.
 SampleCheck CheckPolicyWeights(const uavmec_PolicyWeights& w, const RunDims& dims);
 
 // ExpertSamples: uav < num_uavs; dims as in `dims`; 1 <= count <= kMaxSteps; lengths count x dim;

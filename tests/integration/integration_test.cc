@@ -307,6 +307,33 @@ TEST_F(Integration, MappoSyncRunEqualsTheInProcessDriver) {
   EXPECT_EQ(WeightsHash(dir_ + "/inprocess/latest.ckpt"), WeightsHash(dir_ + "/dds/latest.ckpt"));
 }
 
+// (d3) DDPG and MADDPG: the workers learn the deterministic actor from RunInfo, explore with
+// noise from the (seed, episode, uav) streams, and the run still equals the in-process driver.
+TEST_F(Integration, OffPolicySyncRunsEqualTheInProcessDriver) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    SCOPED_TRACE(algo);
+    const std::string tag = algo;
+    const std::string cfg =
+        Config("episodes: 24 seed: 3 algorithm: " + std::string(tag == "ddpg" ? "DDPG" : "MADDPG") +
+                   " } exploration { warmup_transitions: 80 } ddpg { minibatch: 32 ",
+               "", tag + ".pbtxt");
+    auto learner = Learner(cfg, algo, {}, dir_ + "/dds_" + tag);
+    auto workers = Workers(cfg);
+    ExpectExit(*learner, 0, 90s, "learner");
+    for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+    EXPECT_EQ(Summary(dir_ + "/dds_" + tag)["drops"].size(), 0u);
+    Process inprocess({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", cfg, "--out",
+                       dir_ + "/inprocess_" + tag},
+                      dir_ + "/inprocess_" + tag + ".log");
+    ExpectExit(inprocess, 0, 60s, "in-process learner");
+    const auto dds = rl::ReadCheckpointFile(dir_ + "/dds_" + tag + "/latest.ckpt");
+    EXPECT_EQ(dds.algo(), tag);
+    EXPECT_GT(dds.agents(0).networks(0).adam().step(), 0);  // it learned, past the warm-up
+    EXPECT_EQ(WeightsHash(dir_ + "/inprocess_" + tag + "/latest.ckpt"),
+              WeightsHash(dir_ + "/dds_" + tag + "/latest.ckpt"));
+  }
+}
+
 TEST_F(Integration, MismatchingWorkerConfigIsRefused) {
   const std::string cfg = Config("episodes: 400");
   const std::string other = Config("episodes: 400", "num_sds: 50", "other.pbtxt");

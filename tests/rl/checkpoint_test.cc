@@ -94,6 +94,43 @@ TEST_F(CheckpointTest, MappoResumesExactly) {
   EXPECT_THROW(resumed.Restore(ppo.ToCheckpoint()), std::invalid_argument);
 }
 
+// DDPG and MADDPG resume bit for bit with their replay buffers (the default), and a checkpoint
+// without them (ddpg.checkpoint_replay false) still restores networks and statistics.
+TEST_F(CheckpointTest, OffPolicyLearnersResumeExactly) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    SCOPED_TRACE(algo);
+    const config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("exploration { warmup_transitions: 24 } ddpg { minibatch: 16 }"), algo);
+    LearnerCore straight(cfg), stopped(cfg);
+    for (int k = 0; k < 4; ++k) {
+      Round(straight, k);
+      if (k < 3) Round(stopped, k);
+    }
+    WriteCheckpointFile(path_, stopped.ToCheckpoint());
+    const checkpoint::Checkpoint loaded = ReadCheckpointFile(path_);
+    ASSERT_EQ(loaded.agents(0).networks_size(), 6);  // actor, critic and their targets
+    EXPECT_EQ(loaded.algorithm_state().replays_size(), std::string(algo) == "ddpg" ? 4 : 1);
+    LearnerCore resumed(cfg);
+    resumed.Restore(loaded);
+    EXPECT_EQ(resumed.ToCheckpoint().SerializeAsString(), loaded.SerializeAsString());
+    const auto stats = Round(resumed, 3);
+    ASSERT_FALSE(stats.empty());
+    EXPECT_GT(stats[0].Get("gradient_steps"), 0.0);
+    EXPECT_EQ(WeightsHash(resumed.ToCheckpoint()), WeightsHash(straight.ToCheckpoint()));
+
+    config::RunConfig lean = cfg;
+    lean.mutable_ddpg()->set_checkpoint_replay(false);
+    LearnerCore without(lean);
+    for (int k = 0; k < 3; ++k) Round(without, k);
+    const checkpoint::Checkpoint small = without.ToCheckpoint();
+    EXPECT_EQ(small.algorithm_state().replays_size(), 0);
+    EXPECT_LT(small.ByteSizeLong(), loaded.ByteSizeLong());
+    LearnerCore refill(lean);
+    refill.Restore(small);
+    EXPECT_EQ(refill.Weights(1).flight, without.Weights(1).flight);
+  }
+}
+
 TEST_F(CheckpointTest, TruncatedCorruptedAndForeignFilesFailClearly) {
   LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   Round(core, 0);

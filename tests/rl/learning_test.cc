@@ -39,9 +39,7 @@ eval::EvalResult EvaluateCheckpoint(const std::string& path) {
   return eval::Evaluate(
       ckpt.config(),
       [core](const sim::SubAreaBatch& sub) -> std::unique_ptr<sim::Policy> {
-        auto actor = std::make_unique<rl::Actor>(core->obs_dim(), core->alloc_dim(), 64, 2);
-        actor->ImportWeights(core->Weights(sub.uav()));
-        return std::make_unique<rl::LearnedPolicy>(std::move(actor));
+        return std::make_unique<rl::LearnedPolicy>(core->NewActor(sub.uav()));
       },
       o);
 }

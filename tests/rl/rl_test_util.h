@@ -36,12 +36,12 @@ inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t bat
   const std::int64_t first_episode = BatchFirstEpisode(batch, cfg.run().groups(), group, 0, reps);
   sim::World world(p, layout, reps);
   world.Reset(cfg.run().seed(), first_episode);
-  std::vector<Actor> actors;
+  std::vector<std::unique_ptr<Actor>> actors;
   std::vector<TrajectoryRecorder> rec;
   std::vector<Rng> rng;
   for (int u = 0; u < p.num_uavs; ++u) {
-    actors.emplace_back(p.ObsDim(), p.AllocDim(), cfg.network().hidden(), cfg.network().layers());
-    actors.back().ImportWeights(core.Weights(u));
+    actors.push_back(core.NewActor(u));
+    actors.back()->set_exploration(ExplorationAt(cfg, core.version(u)));
     rec.emplace_back(u, reps, p.slots, p.ObsDim(), p.AllocDim());
     rec.back().Begin(group, first_episode, core.version(u),
                      static_cast<std::uint64_t>(first_episode));
@@ -51,8 +51,8 @@ inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t bat
     const int slot = world.sub(0).slot();
     world.Observe();
     for (int u = 0; u < p.num_uavs; ++u) {
-      actors[u].Act(world.obs(u), reps, &rng[u], world.a1(u), world.a2(u), rec[u].logp_flight(slot),
-                    rec[u].logp_alloc(slot));
+      actors[u]->Act(world.obs(u), reps, &rng[u], world.a1(u), world.a2(u),
+                     rec[u].logp_flight(slot), rec[u].logp_alloc(slot));
       rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
     }
     world.Step();

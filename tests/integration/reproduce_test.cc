@@ -1,0 +1,87 @@
+// deploy/reproduce.sh end to end on tiny budgets: every output file, a results row per method, a
+// claims row per claim, and a second run that trains nothing again.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "process.h"
+
+namespace uavmec {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+class Reproduce : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (std::system("command -v rsvg-convert > /dev/null") != 0) {
+      GTEST_SKIP() << "rsvg-convert missing (librsvg2-bin, installed by deploy/setup.sh)";
+    }
+    dir_ = ::testing::TempDir() + "/uavmec_reproduce_" + std::to_string(getpid());
+    fs::remove_all(dir_);
+    setenv("UAVMEC_BIN", UAVMEC_BIN_DIR, 1);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  // Runs the script to the end and returns its log.
+  std::string Run(const std::string& log) {
+    testing::Process p(
+        {"/bin/bash", std::string(UAVMEC_SOURCE_DIR) + "/deploy/reproduce.sh", "--episodes", "64",
+         "--seeds", "2", "--methods", "ppo,mappo,random,expert", "--out", dir_ + "/out"},
+        dir_ + "/" + log);
+    const auto rc = p.Wait(90s);
+    EXPECT_TRUE(rc.has_value()) << "reproduce.sh did not finish; log:\n" << p.Log();
+    EXPECT_EQ(rc.value_or(-1), 0) << p.Log();
+    return p.Log();
+  }
+  std::string dir_;
+};
+
+TEST_F(Reproduce, TinyBudgetWritesEveryOutputAndResumes) {
+  fs::create_directories(dir_);
+  Run("first.log");
+  const std::string out = dir_ + "/out";
+  for (const char* f : {"fig3a.svg", "fig3a.png", "fig3b.svg", "fig3b.png", "fig3c.svg",
+                        "fig3c.png", "results.md", "results.json", "claims.md"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+    if (fs::exists(out + "/" + f)) {
+      EXPECT_GT(fs::file_size(out + "/" + f), 100u) << f;
+    }
+  }
+  std::ifstream in(out + "/results.json");
+  const nlohmann::json results = nlohmann::json::parse(in);
+  std::set<std::string> rows;
+  for (const auto& m : results["methods"]) {
+    rows.insert(m["method"].get<std::string>());
+    EXPECT_TRUE(m["figures"].contains("offloads")) << m["method"];
+  }
+  EXPECT_EQ(rows, (std::set<std::string>{"ppo", "mappo", "random", "expert"}));
+  for (const auto& m : results["methods"]) {
+    if (m["kind"] == "learned") {
+      EXPECT_EQ(m["figures"]["offloads"]["values"].size(), 2u);
+    }
+  }
+  EXPECT_EQ(results["claims"].size(), 9u);
+  std::ifstream claims_in(out + "/claims.md");
+  const std::string claims((std::istreambuf_iterator<char>(claims_in)),
+                           std::istreambuf_iterator<char>());
+  for (int i = 1; i <= 9; ++i) {
+    EXPECT_NE(claims.find("| C" + std::to_string(i) + " |"), std::string::npos) << i;
+  }
+  EXPECT_NE(claims.find("inconclusive: not run (dppoil)"), std::string::npos);  // C6, C7, C9
+
+  // Finished cells are not trained again.
+  const auto stamp = fs::last_write_time(out + "/cells/ppo_s1/latest.ckpt");
+  const std::string again = Run("second.log");
+  EXPECT_EQ(fs::last_write_time(out + "/cells/ppo_s1/latest.ckpt"), stamp);
+  EXPECT_EQ(again.find("training"), std::string::npos) << again;
+}
+
+}  // namespace
+}  // namespace uavmec
