@@ -4,6 +4,9 @@
 //   BM_ActorAct/B      both policies forward + sampling, per agent step, at batch B
 //   BM_Update/algo     one update round of one world, every UAV's agent on its B = E x T = 480
 //                      samples (10 epochs, 4 minibatches), on one thread: ppo, dppoil, mappo
+//   BM_OffPolicyUpdate/algo  one round of DDPG / MADDPG on a full-enough replay: 48 gradient steps
+//                      per agent on minibatches of 256, on one thread (gradient steps/s, samples/s)
+//   BM_ReplaySample    drawing and gathering one minibatch of 256 transitions
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
@@ -13,6 +16,7 @@
 #include "config/config.h"
 #include "rl/algorithm.h"
 #include "rl/learner_core.h"
+#include "rl/replay.h"
 #include "rl/rollout.h"
 #include "sim/world.h"
 
@@ -173,6 +177,75 @@ BENCHMARK(BM_Update)
     ->Arg(config::Run::DPPOIL)
     ->Arg(config::Run::MAPPO)
     ->Unit(benchmark::kMillisecond);
+
+void BM_OffPolicyUpdate(benchmark::State& state) {
+  const auto kind = static_cast<config::Run::Algorithm>(state.range(0));
+  static UpdateFixture f;
+  config::RunConfig cfg = rl::WithAlgorithm(f.cfg, rl::AlgorithmName(kind));
+  // The replay must hold a warm-up's worth before the first gradient step.
+  cfg.mutable_exploration()->set_warmup_transitions(0);
+  const rl::AgentLayout layout = rl::AgentLayout::FromConfig(cfg);
+  auto algorithm = rl::MakeAlgorithm(cfg, layout);
+  rl::Round round;
+  round.progress = {0, cfg.run().episodes()};
+  for (int u = 0; u < f.p.num_uavs; ++u) round.batches.push_back({u, {&f.batch[u]}});
+  const rl::ParallelFor serial = [](int count, const std::function<void(int)>& task) {
+    for (int i = 0; i < count; ++i) task(i);
+  };
+  algorithm->Update(round, serial);  // fills the replay
+  int steps = 0;
+  for (auto _ : state) {
+    auto stats = algorithm->Update(round, serial);
+    steps = static_cast<int>(stats[0].Get("gradient_steps"));
+    benchmark::DoNotOptimize(stats);
+  }
+  // FLOP per minibatch sample and agent: the critic step (forward + backward), the target
+  // critic's and target actor's forwards, and the actor step (actor forward, critic forward and
+  // backward with its input gradient, actor backward).
+  const auto& c = cfg.network();
+  const int n = f.p.num_uavs, od = f.p.ObsDim(), ad = 2 + f.p.AllocDim();
+  const int critic_in = kind == config::Run::MADDPG ? n * (od + ad) : od + ad;
+  const auto flight = rl::LayerSizes(od, c.hidden(), c.layers(), 2);
+  const auto alloc = rl::LayerSizes(od, c.hidden(), c.layers(), f.p.AllocDim());
+  const auto critic = rl::LayerSizes(critic_in, cfg.ddpg().hidden(), c.layers(), 1);
+  const double per_sample = 2 * ForwardBackwardFlop(critic) + ForwardFlop(critic) +
+                            2.0 * critic_in * cfg.ddpg().hidden() + ForwardBackwardFlop(flight) +
+                            ForwardBackwardFlop(alloc) + ForwardFlop(flight) + ForwardFlop(alloc);
+  const double samples =
+      static_cast<double>(state.iterations()) * steps * n * cfg.ddpg().minibatch();
+  state.SetLabel(rl::AlgorithmName(kind));
+  state.counters["gradient_steps_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * steps * n, benchmark::Counter::kIsRate);
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+  state.counters["MFLOP_per_sample"] = per_sample * 1e-6;
+  ReportFlops(state, per_sample, samples);
+}
+BENCHMARK(BM_OffPolicyUpdate)
+    ->ArgName("algorithm")
+    ->Arg(config::Run::DDPG)
+    ->Arg(config::Run::MADDPG)
+    ->Unit(benchmark::kMillisecond);
+
+void BM_ReplaySample(benchmark::State& state) {
+  const sim::SimParams p = config::ToSimParams(config::DefaultConfig());
+  const int od = p.ObsDim(), ad = 2 + p.AllocDim();
+  rl::ReplayBuffer replay(od, ad, 1, 100000);
+  std::vector<float> obs(od, 0.5f), action(ad, 0.1f);
+  const float reward = 1;
+  for (int i = 0; i < 100000; ++i) replay.Append(obs.data(), action.data(), &reward, i % 30 == 29);
+  Rng rng(4);
+  std::vector<std::int64_t> idx;
+  Eigen::MatrixXf batch(od, 256);
+  for (auto _ : state) {
+    replay.Sample(rng, 256, &idx);
+    for (int i = 0; i < 256; ++i) {
+      batch.col(i) = Eigen::Map<const Eigen::VectorXf>(replay.obs(idx[i]), od);
+    }
+    benchmark::DoNotOptimize(batch.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 256);
+}
+BENCHMARK(BM_ReplaySample)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace uavmec

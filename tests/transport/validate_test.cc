@@ -128,6 +128,16 @@ TEST(ValidateTest, PolicyWeightsChecks) {
   WeightsData nan(SmallDims(), 1, 3);
   nan.alloc_params[4] = std::nanf("");
   EXPECT_EQ(CheckPolicyWeights(nan.sample, SmallDims()).cause(), RejectCause::kNonFinite);
+
+  // A deterministic actor's weights in a run of stochastic actors (or the reverse) are refused
+  // before anything imports them.
+  WeightsData other_kind(SmallDims(), 1, 3);
+  other_kind.sample.actor_kind = 1;
+  EXPECT_EQ(CheckPolicyWeights(other_kind.sample, SmallDims()).cause(), RejectCause::kDims);
+  EXPECT_TRUE(Mentions(CheckPolicyWeights(other_kind.sample, SmallDims()), "actor_kind"));
+  RunDims deterministic = SmallDims();
+  deterministic.actor_kind = 1;
+  EXPECT_TRUE(CheckPolicyWeights(other_kind.sample, deterministic).ok());
 }
 
 TEST(ValidateTest, RunInfoChecks) {
@@ -144,6 +154,12 @@ TEST(ValidateTest, RunInfoChecks) {
   uavmec_RunInfo old = info;
   old.protocol_version = uavmec_kProtocolVersion + 1;
   EXPECT_TRUE(Mentions(CheckRunInfo(old), "protocol_version"));
+
+  uavmec_RunInfo kind = info;
+  kind.actor_kind = 1;  // deterministic (DDPG, MADDPG)
+  EXPECT_TRUE(CheckRunInfo(kind).ok());
+  kind.actor_kind = 2;
+  EXPECT_TRUE(Mentions(CheckRunInfo(kind), "actor_kind")) << CheckRunInfo(kind).message();
 
   uavmec_RunInfo big = info;
   big.slots = 64;
