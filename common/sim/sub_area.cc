@@ -100,8 +100,9 @@ void SubAreaBatch::PrepareSlot() {
   const int n = num_sds();
   const double radius = params_.coverage_radius_m;
   for (int r = 0; r < replicas_; ++r) {
-    double* dist = &dist_[r * n];
-    int* order = &order_[r * n];
+    // data() + offset, not &v[offset]: a sub-area without SDs has empty buffers.
+    double* dist = dist_.data() + static_cast<std::size_t>(r) * n;
+    int* order = order_.data() + static_cast<std::size_t>(r) * n;
     for (int i = 0; i < n; ++i) {
       const double dx = sd_pos_[i][0] - pos_[r][0], dy = sd_pos_[i][1] - pos_[r][1];
       dist[i] = Distance(dx, dy);

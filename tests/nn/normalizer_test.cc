@@ -137,5 +137,76 @@ TEST(ReturnScalerTest, MatchesReferenceImplementation) {
   EXPECT_EQ(scaler.Scale(-1e9), -10.0);
 }
 
+// Two tiny batches, dims 2: A = (1, -1), (2, 0), (3, 1) and B = (10, 4), (20, 4).
+// A: mean (2, 0), m2 (2, 2); B: mean (15, 4), m2 (50, 0). Their concatenation:
+// mean (36/5, 8/5) = (7.2, 1.6), m2 = (6.2^2 + 5.2^2 + 4.2^2 + 2.8^2 + 12.8^2,
+// 2.6^2 + 1.6^2 + 0.6^2 + 2.4^2 + 2.4^2) = (254.8, 21.2), population variance (50.96, 4.24).
+Eigen::MatrixXd BatchA() {
+  Eigen::MatrixXd a(2, 3);
+  a << 1, 2, 3, -1, 0, 1;
+  return a;
+}
+Eigen::MatrixXd BatchB() {
+  Eigen::MatrixXd b(2, 2);
+  b << 10, 20, 4, 4;
+  return b;
+}
+
+void ExpectConcatenationMoments(const RunningMeanStd& rms) {
+  EXPECT_DOUBLE_EQ(rms.count(), 5.0);
+  EXPECT_NEAR(rms.mean()(0), 7.2, 1e-14);
+  EXPECT_NEAR(rms.mean()(1), 1.6, 1e-14);
+  EXPECT_NEAR(rms.m2()(0), 254.8, 1e-12);
+  EXPECT_NEAR(rms.m2()(1), 21.2, 1e-12);
+  EXPECT_NEAR(rms.Variance(0), 50.96, 1e-12);
+  EXPECT_NEAR(rms.Variance(1), 4.24, 1e-12);
+}
+
+TEST(RunningMeanStdTest, TinyBatchesMatchTheConcatenationByHand) {
+  RunningMeanStd a(2), b(2), ab(2), ba(2);
+  a.Update(BatchA());
+  b.Update(BatchB());
+  EXPECT_NEAR(a.mean()(0), 2.0, 1e-15);
+  EXPECT_NEAR(a.m2()(1), 2.0, 1e-15);
+  EXPECT_NEAR(b.mean()(0), 15.0, 1e-15);
+  EXPECT_NEAR(b.m2()(0), 50.0, 1e-15);
+  EXPECT_EQ(b.m2()(1), 0.0);
+  // Two updates, and a merge in either order.
+  ab.Update(BatchA());
+  ab.Update(BatchB());
+  ExpectConcatenationMoments(ab);
+  ba = b;
+  ba.Merge(a);
+  ExpectConcatenationMoments(ba);
+  a.Merge(b);
+  ExpectConcatenationMoments(a);
+  // Merging into an empty normaliser copies the other's moments.
+  RunningMeanStd empty(2);
+  empty.Merge(a);
+  ExpectConcatenationMoments(empty);
+}
+
+TEST(RunningMeanStdTest, NormalizeDividesByTheStdOfTheMergedMoments) {
+  RunningMeanStd rms(2);
+  rms.Update(BatchA());
+  rms.Update(BatchB());
+  // One std above the mean in dim 0, two below in dim 1:
+  // 1 / sqrt(1 + 1e-8 / 50.96) and -2 / sqrt(1 + 1e-8 / 4.24).
+  Eigen::MatrixXd x(2, 1), y;
+  x << 7.2 + std::sqrt(50.96), 1.6 - 2 * std::sqrt(4.24);
+  rms.Normalize(x, &y);
+  EXPECT_NEAR(y(0), 0.99999999990188383, 1e-14);
+  EXPECT_NEAR(y(1), -1.9999999976415094, 1e-14);
+  // A zero-variance dimension divides by sqrt(1e-8) = 1e-4 and clips at 10.
+  RunningMeanStd flat(2);
+  flat.Update(BatchB());
+  Eigen::MatrixXd z(2, 2), w;
+  z << 15, 15, 4 + 1e-4, 5;
+  flat.Normalize(z, &w);
+  EXPECT_NEAR(w(1, 0), 1.0, 1e-9);
+  EXPECT_EQ(w(1, 1), 10.0);
+  EXPECT_NEAR(w(0, 0), 0.0, 1e-15);
+}
+
 }  // namespace
 }  // namespace uavmec::nn

@@ -164,6 +164,215 @@ TEST_F(OneUavTest, PositionsAreClippedToTheSubAreaAndEnergyUsesTheFlownDistance)
   EXPECT_NEAR(sub.record(0).theta, 2 * 3.14159265358979323846, 1e-12);
 }
 
+// A slot built by hand (docs/model.md sections 2, 3, 6) where no constant is a default: the hand
+// channel (R = 8 Mbit/s below the UAV), fixed tasks (f_min = 8e9 / 3), S = 2, f_max = 10 GHz,
+// kappa = 2e-28, Gamma_ref = 4, lambda = 2 over T = 10 slots, tau = 4 s, d_max = 80 m (v_max =
+// 20 m/s), the propulsion set of PropulsionPower.OtherParameterSet and weights (1, ..., 6).
+SimParams HandSlotParams() {
+  SimParams p = OneUav();
+  testing::SetHandChannel(&p);
+  testing::SetFixedTasks(&p);
+  p.max_served = 2;
+  p.uav_cpu_hz = 1e10;
+  p.kappa = 2e-28;
+  p.gamma_ref = 4;
+  p.fairness_lambda = 2;
+  p.slots = 10;
+  p.slot_s = 4;
+  p.max_flight_m = 80;
+  p.blade_power_w = 50;
+  p.induced_power_w = 100;
+  p.tip_speed_mps = 100;
+  p.hover_induced_velocity_mps = 5;
+  p.fuselage_drag_ratio = 0.5;
+  p.air_density = 1.2;
+  p.rotor_solidity = 0.04;
+  p.rotor_disc_area_m2 = 0.6;
+  p.weights = {1, 2, 3, 4, 5, 6};
+  return p;
+}
+
+// P(0) / P(20) and P(5) / P(20) for that propulsion set (150 / 138.5515026, 129.8901378 / ...).
+constexpr double kHoverMove = 1.0826299041420312;
+constexpr double kFiveMpsMove = 0.93748631606098093;
+
+TEST_F(OneUavTest, HandBuiltSlotsPinDelayEnergyFairnessAndEveryNormaliser) {
+  Build(HandSlotParams(), {{500, 500}, {800, 500}});   // the second SD is out of coverage
+  const std::vector<float> half = {0.5f, 0.0f, 0.5f};  // f = 5 GHz to the SD below
+  struct Expect {
+    float a1_1;  // d = 80 (a1_1 + 1) / 2, east
+    std::vector<float> a2;
+    bool served;
+    int b_before;
+    double off, e_move, reward;
+  };
+  // Served: T_off = 0.5 + 4e9 / 5e9 = 1.3 s, E_comp = 2e-28 x 25e18 x 4e9 = 20 J; r_Off =
+  // fairness x 8 / (S Gamma_ref) = fairness, fairness = 1 - 2 b / 10; r_Num = 1/2; r_Res =
+  // 5e9 / 1e10 = 0.5; r_Comp = 20 / (kappa f_max^2 D_max C_max = 80) = 0.25; hover r_Move = P(0) /
+  // P(v_max), P(0) tau = 150 x 4 = 600 J. Slot 2 gives 2.6 GHz < f_min = 2.667 GHz: a violation.
+  // Slot 3 flies 20 m: v = 20 / 4 = 5 m/s, e_move = P(5) x 4 = 519.56 J.
+  // reward = 1 r_Off + 2 r_Num + 3 r_Res - 4 r_Move - 5 r_Comp + 6 r_U2U (r_U2U = 0 with N = 1).
+  const Expect slots[4] = {
+      {-1.0f, half, true, 0, 1.0, 600, 1 + 1 + 1.5 - 4 * kHoverMove - 1.25},
+      {-1.0f, half, true, 1, 0.8, 600, 0.8 + 1 + 1.5 - 4 * kHoverMove - 1.25},
+      {-1.0f, {0.26f, 0.0f, 0.74f}, false, 2, 0.0, 600, -4 * kHoverMove},
+      {-0.5f, half, true, 2, 0.6, 519.56055110296932, 0.6 + 1 + 1.5 - 4 * kFiveMpsMove - 1.25},
+  };
+  double total_reward = 0;
+  for (int t = 0; t < 4; ++t) {
+    SCOPED_TRACE(t);
+    const Expect& e = slots[t];
+    const float a1[2] = {-1.0f, e.a1_1};
+    StepSlot(a1, e.a2);
+    total_reward += e.reward;
+    const SlotRecord& rec = sub_->record(0);
+    ASSERT_EQ(rec.num_connected, 1);
+    const ConnectedSd& c = rec.connected[0];
+    EXPECT_EQ(c.sd, 0);
+    EXPECT_NEAR(c.rate_bps, 8e6, 1e-6);
+    EXPECT_NEAR(c.f_min_hz, 8e9 / 3, 1e-3);
+    EXPECT_NEAR(c.f_hz, e.a2[0] * 1e10, 1e-3);
+    EXPECT_EQ(c.served, e.served);
+    EXPECT_EQ(c.b_before, e.b_before);
+    EXPECT_NEAR(c.delay_s, e.served ? 1.3 : 0.0, 1e-12);
+    EXPECT_NEAR(c.e_comp_j, e.served ? 20.0 : 0.0, 1e-9);
+    EXPECT_NEAR(rec.e_move, e.e_move, 1e-9);
+    EXPECT_NEAR(rec.terms[kOff], e.off, 1e-12);
+    EXPECT_NEAR(rec.terms[kNum], e.served ? 0.5 : 0.0, 1e-15);
+    EXPECT_NEAR(rec.terms[kRes], e.served ? 0.5 : 0.0, 1e-12);
+    EXPECT_NEAR(rec.terms[kMove], t == 3 ? kFiveMpsMove : kHoverMove, 1e-12);
+    EXPECT_NEAR(rec.terms[kComp], e.served ? 0.25 : 0.0, 1e-12);
+    EXPECT_EQ(rec.terms[kU2u], 0.0);
+    EXPECT_NEAR(rec.reward, e.reward, 1e-11);
+    EXPECT_NEAR(reward_, e.reward, 1e-5);
+    // The observation of this slot: the SD straight below, f_min / f_max = 0.2667, connected.
+    EXPECT_FLOAT_EQ(obs_[3 + 4], static_cast<float>(8e9 / 3 / 1e10));
+    EXPECT_FLOAT_EQ(obs_[3 + 5], 1.0f);
+  }
+  EXPECT_NEAR(sub_->position(0)[0], 520.0, 1e-9);
+  const EpisodeStats& st = sub_->stats(0);
+  EXPECT_EQ(st.offloads, 3);
+  EXPECT_EQ(st.violations, 1);
+  EXPECT_NEAR(st.fairness_total, 1.0 + 0.8 + 0.6, 1e-12);
+  EXPECT_NEAR(st.delay_total, 3 * 1.3, 1e-12);
+  EXPECT_NEAR(st.AverageDelay(), 1.3, 1e-12);
+  EXPECT_NEAR(st.e_comp, 60.0, 1e-9);
+  EXPECT_NEAR(st.e_move, 3 * 600 + 519.56055110296932, 1e-9);
+  EXPECT_NEAR(st.EnergyTotal(), 60 + 3 * 600 + 519.56055110296932, 1e-9);
+  EXPECT_NEAR(st.extrinsic_return, total_reward, 1e-10);
+  EXPECT_EQ(sub_->offloads(0, 0), 3);
+}
+
+TEST_F(OneUavTest, ComputeTermIsNormalisedByTheLargestTask) {
+  // Tasks drawn from D in [1, 4] Mb and C in [500, 1000]: the normaliser is kappa f_max^2 D_max
+  // C_max = 2e-28 x 1e20 x 4e6 x 1000 = 80 J whatever the draw; T_off = D / 8e6 + D C / f.
+  SimParams p = HandSlotParams();
+  p.task_bits_min = 1e6;
+  p.cycles_per_bit_min = 500;
+  Build(p, {{500, 500}});
+  const float hover[2] = {-1.0f, -1.0f};
+  for (int t = 0; t < 3; ++t) {
+    StepSlot(hover, {1.0f, 0.0f, 0.0f});  // f = f_max
+    const ConnectedSd& c = sub_->record(0).connected[0];
+    ASSERT_TRUE(c.served);
+    EXPECT_GE(c.bits, 1e6);
+    EXPECT_LE(c.bits, 4e6);
+    EXPECT_NEAR(c.e_comp_j, 2e-28 * 1e20 * c.bits * c.cycles_per_bit, 1e-12);
+    EXPECT_NEAR(sub_->record(0).terms[kComp], 2e-28 * 1e20 * c.bits * c.cycles_per_bit / 80.0,
+                1e-12);
+    EXPECT_NEAR(c.delay_s, c.bits / 8e6 + c.bits * c.cycles_per_bit / 1e10, 1e-12);
+    EXPECT_NEAR(sub_->record(0).terms[kRes], 1.0, 1e-12);
+  }
+}
+
+TEST(RewardTerms, U2uTermOnNextPositionsWithThreeUavs) {
+  // L = 900 m in a 1 x 3 grid: UAV 1 owns x in [300, 600) and starts at (450, 450); it flies
+  // 100 m north (theta = pi / 2, d = 200 (0 + 1) / 2). The others' next positions are (150, 450)
+  // and (750, 850): r_U2U = (sqrt(300^2 + 100^2) + sqrt(300^2 + 300^2)) / ((N - 1) L sqrt 2)
+  // = 740.4918347 / 2545.5844123 = 0.2908926654; only w_U2U = 3 is non-zero.
+  SimParams p;
+  p.area_m = 900;
+  p.grid_rows = 1;
+  p.grid_cols = 3;
+  p.num_uavs = 3;
+  p.observed_uavs = 2;
+  p.max_flight_m = 200;
+  p.weights = {0, 0, 0, 0, 0, 3};
+  const Layout layout = MakeLayout(p, {{350, 100}});
+  SubAreaBatch sub(p, layout, 1, 1);
+  sub.Reset(3, &kEpisode0);
+  ASSERT_DOUBLE_EQ(sub.position(0)[0], 450.0);
+  const float a1[2] = {-0.5f, 0.0f};
+  sub.Step(a1, AllTo(p, p.max_served).data());
+  EXPECT_NEAR(sub.position(0)[1], 550.0, 1e-9);
+  const double next[6] = {150, 450, 0, 0, 750, 850};  // UAV 1's own entry is ignored
+  float reward = 0, terms[kNumRewardTerms];
+  sub.FinishSlot(next, &reward, terms);
+  EXPECT_NEAR(sub.record(0).terms[kU2u], 0.290892665416654983, 1e-12);
+  EXPECT_NEAR(sub.record(0).reward, 0.872677996249964949, 1e-12);
+}
+
+TEST(Observation, OwnPositionTimeOffloadsAndTheNearestOtherUavs) {
+  // Default 2 x 2 grid: UAV 0 owns [0, 500)^2 and starts at (250, 250). The others at (800, 250),
+  // (250, 700) and (900, 900): 550, 450 and 650 sqrt 2 m away, so q = 3 lists UAV 2, 1, 3 with
+  // (cos, sin, h / (L sqrt 2)) = (0, 1, 450 / 1414.21), (1, 0, 550 / 1414.21), (0.7071, 0.7071,
+  // 0.65).
+  SimParams p;
+  const Layout layout = MakeLayout(p, {{260, 250}});
+  SubAreaBatch sub(p, layout, 0, 1);
+  sub.Reset(1, &kEpisode0);
+  const double all[8] = {0, 0, 800, 250, 250, 700, 900, 900};
+  std::vector<float> obs(p.ObsDim());
+  sub.Observe(all, obs.data());
+  EXPECT_FLOAT_EQ(obs[0], 0.5f);
+  EXPECT_FLOAT_EQ(obs[1], 0.5f);
+  EXPECT_FLOAT_EQ(obs[2], 0.0f);
+  const int u = 3 + 7 * p.observed_sds;
+  const float expected[9] = {0.0f,        1.0f,        0.31819805f, 1.0f, 0.0f,
+                             0.38890873f, 0.70710678f, 0.70710678f, 0.65f};
+  for (int j = 0; j < 9; ++j) EXPECT_NEAR(obs[u + j], expected[j], 1e-6) << j;
+
+  // One slot: serve the SD and fly 100 m east. Then x / Lx = 350 / 500, t / T = 1/30 and the SD's
+  // b_m / T = 1/30.
+  const float east[2] = {-1.0f, 1.0f / 3.0f};  // d = 150 (1/3 + 1) / 2 = 100
+  sub.Step(east, AllTo(p, 0).data());
+  float reward = 0, terms[kNumRewardTerms];
+  sub.FinishSlot(all, &reward, terms);
+  sub.Observe(all, obs.data());
+  EXPECT_NEAR(obs[0], 0.7f, 1e-6);
+  EXPECT_FLOAT_EQ(obs[1], 0.5f);
+  EXPECT_FLOAT_EQ(obs[2], 1.0f / 30.0f);
+  EXPECT_FLOAT_EQ(obs[3 + 3], 1.0f / 30.0f);
+  EXPECT_FLOAT_EQ(obs[3 + 0], -1.0f);  // the SD now lies west
+
+  // Fewer shown UAVs than others: q = 2 keeps the two nearest.
+  SimParams q2 = p;
+  q2.observed_uavs = 2;
+  SubAreaBatch sub2(q2, layout, 0, 1);
+  sub2.Reset(1, &kEpisode0);
+  std::vector<float> obs2(q2.ObsDim());
+  ASSERT_EQ(q2.ObsDim(), 3 + 70 + 6);
+  sub2.Observe(all, obs2.data());
+  for (int j = 0; j < 6; ++j) EXPECT_NEAR(obs2[u + j], expected[j], 1e-6) << j;
+}
+
+TEST(Observation, OwnPositionIsRelativeToTheUavsOwnCell) {
+  // UAV 3 owns [500, 1000)^2, starts at (750, 750) and flies 150 m west to (600, 750).
+  SimParams p;
+  const Layout layout = MakeLayout(p, {{900, 900}});
+  SubAreaBatch sub(p, layout, 3, 1);
+  sub.Reset(1, &kEpisode0);
+  const double all[8] = {250, 250, 750, 250, 250, 750, 0, 0};
+  const float west[2] = {0.0f, 1.0f};
+  sub.Step(west, AllTo(p, 4).data());
+  float reward = 0, terms[kNumRewardTerms];
+  sub.FinishSlot(all, &reward, terms);
+  std::vector<float> obs(p.ObsDim());
+  sub.Observe(all, obs.data());
+  EXPECT_NEAR(obs[0], 0.2f, 1e-6);
+  EXPECT_NEAR(obs[1], 0.5f, 1e-6);
+}
+
 TEST(RewardTerms, EachTermAndTheWeightedSum) {
   SimParams p;  // 4 UAVs; look at UAV 0 with the others at fixed positions
   const Layout layout = MakeLayout(p, {{260, 250}, {250, 280}, {240, 240}, {900, 900}});
