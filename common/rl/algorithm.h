@@ -9,8 +9,8 @@
 // critic can join the agents' trajectories of one world.
 //
 // Implementations: Ppo (ppo.h), Dppoil (dppoil.h: PPO with the GAIL reward shaper of gail.h),
-// Mappo (mappo.h). MakeAlgorithm picks one by the config's run.algorithm;
-// docs/architecture.md says how to add one.
+// Mappo (mappo.h), Ddpg (ddpg.h) and Maddpg (maddpg.h) over off_policy.h and replay.h.
+// MakeAlgorithm picks one by the config's run.algorithm; docs/architecture.md says how to add one.
 #pragma once
 
 #include <cstdint>
@@ -108,7 +108,7 @@ class Algorithm {
   virtual void Restore(const checkpoint::Checkpoint& ckpt) = 0;
 };
 
-// "dppoil", "ppo", "mappo": the config's run.algorithm in lower case, as --algo spells it.
+// "dppoil", "ppo", "mappo", "ddpg", "maddpg": run.algorithm in lower case, as --algo spells it.
 std::string AlgorithmName(config::Run::Algorithm algorithm);
 // The inverse; throws std::invalid_argument listing the known names.
 config::Run::Algorithm ParseAlgorithm(const std::string& name);
