@@ -9,6 +9,12 @@
 
 namespace uavmec::rl {
 
+double IntrinsicReward(double logit, config::IntrinsicRewardForm form, double clip) {
+  // log D = log sigmoid(l); -log(1 - D) = -log sigmoid(-l).
+  return form == config::REWARD_LOG_D ? std::max(LogSigmoid(logit), clip)
+                                      : std::min(-LogSigmoid(-logit), -clip);
+}
+
 GailDiscriminator::GailDiscriminator(const config::RunConfig& config, int obs_dim, int alloc_dim,
                                      Rng& rng)
     : config_(config),
@@ -104,11 +110,7 @@ double GailDiscriminator::AddIntrinsicReward(double alpha, Eigen::RowVectorXf* r
   const int n = static_cast<int>(reward->size());
   double sum = 0;
   for (int i = 0; i < n; ++i) {
-    const double l = logits(0, i);
-    // log D = log sigmoid(l); -log(1 - D) = -log sigmoid(-l).
-    const double r_i = config_.gail().reward_form() == config::REWARD_LOG_D
-                           ? std::max(LogSigmoid(l), clip)
-                           : std::min(-LogSigmoid(-l), -clip);
+    const double r_i = IntrinsicReward(logits(0, i), config_.gail().reward_form(), clip);
     sum += r_i;
     (*reward)[i] += static_cast<float>(alpha * r_i);
   }

@@ -23,6 +23,10 @@
 
 namespace uavmec::rl {
 
+// r_I of one agent pair from the discriminator's logit l (D = sigmoid(l), the probability of
+// "expert"): log D clipped below at `clip` (REWARD_LOG_D), or -log(1 - D) clipped above at -clip.
+double IntrinsicReward(double logit, config::IntrinsicRewardForm form, double clip);
+
 struct DiscriminatorFigures {
   double loss = 0, accuracy = 0, expert_d = 0, agent_d = 0;
   int steps_skipped = 0;  // 1 when the accuracy skip left this update without a step

@@ -293,3 +293,34 @@ TEST(LearnerCore, SyncMappoResultDoesNotDependOnArrivalOrder) {
 
 }  // namespace
 }  // namespace uavmec::rl
+
+namespace uavmec::rl {
+namespace {
+
+// Target-KL early stopping per policy: a tiny limit stops each policy after its first epoch and
+// leaves the critic's steps as they are; 0 disables it.
+TEST(LearnerCore, TargetKlStopsEachPolicyAfterOneEpochAndNeverTheCritic) {
+  for (const double target : {1e-9, 0.0}) {
+    SCOPED_TRACE(target);
+    config::RunConfig cfg =
+        WithAlgorithm(testing::SmallConfig("ppo { epochs: 5 minibatches: 2 }"), "ppo");
+    cfg.mutable_ppo()->set_target_kl(target);
+    LearnerCore core(cfg);
+    const auto stats = testing::Round(core, 0);
+    ASSERT_EQ(stats.size(), 4u);
+    const double epochs = target > 0 ? 1.0 : 5.0;
+    for (const auto& s : stats) {
+      EXPECT_EQ(s.Get("flight_epochs"), epochs);
+      EXPECT_EQ(s.Get("alloc_epochs"), epochs);
+    }
+    const checkpoint::Checkpoint c = core.ToCheckpoint();
+    for (const auto& agent : c.agents()) {
+      ASSERT_EQ(agent.networks(2).name(), "critic");
+      EXPECT_EQ(agent.networks(2).adam().step(), 5 * 2);  // every epoch, every minibatch
+      EXPECT_EQ(agent.networks(0).adam().step(), static_cast<int>(epochs) * 2);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace uavmec::rl

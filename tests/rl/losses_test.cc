@@ -9,6 +9,7 @@
 #include "base/rng.h"
 #include "nn/distributions.h"
 #include "nn/mlp.h"
+#include "rl/gail.h"
 
 namespace uavmec::rl {
 namespace {
@@ -161,6 +162,67 @@ TEST(DiscriminatorLoss, ThroughTheDiscriminatorNetworkWithGradientPenalty) {
   const auto p = disc.params();
   EXPECT_LT(MaxRelativeError(analytic, NumericGradient(p.data(), p.size(), loss)),
             kMaxRelativeError);
+}
+
+}  // namespace
+}  // namespace uavmec::rl
+
+namespace uavmec::rl {
+namespace {
+
+// One sample each side of the clip, eps = 0.2: L = -min(r A, clip(r, 0.8, 1.2) A), and its
+// gradient -r A when the unclipped branch is the minimum, else 0.
+TEST(ClippedSurrogate, ValuesOnEachSideOfTheClipByHand) {
+  struct Case {
+    double ratio, adv, loss, dlogp;
+  };
+  const Case cases[] = {
+      {0.5, 2.0, -1.0, -1.0},  // below 1 - eps, A > 0: the unclipped branch is the pessimistic one
+      {0.5, -2.0, 1.6, 0.0},   // below, A < 0: clipped at 0.8, no gradient
+      {1.1, 2.0, -2.2, -2.2},  // inside
+      {1.1, -2.0, 2.2, 2.2},  {1.5, 2.0, -2.4, 0.0},  // above 1 + eps, A > 0: clipped at 1.2
+      {1.5, -2.0, 3.0, 3.0},                          // above, A < 0: unclipped
+  };
+  for (const Case& c : cases) {
+    Row<double> logp(1), old(1), adv(1), dlogp;
+    old[0] = -1.0;
+    logp[0] = -1.0 + std::log(c.ratio);
+    adv[0] = c.adv;
+    const SurrogateStats s = ClippedSurrogate<double>(logp, old, adv, 0.2, &dlogp);
+    EXPECT_NEAR(s.loss, c.loss, 1e-12) << "ratio " << c.ratio << " A " << c.adv;
+    EXPECT_NEAR(dlogp[0], c.dlogp, 1e-12) << "ratio " << c.ratio << " A " << c.adv;
+    EXPECT_NEAR(s.approx_kl, (c.ratio - 1) - std::log(c.ratio), 1e-12);
+    EXPECT_EQ(s.clip_fraction, std::abs(c.ratio - 1) > 0.2 ? 1.0 : 0.0);
+  }
+}
+
+// Two episodes of two steps in one stream, with a non-zero value after the first done: the done
+// must cut both the bootstrap and the accumulation.
+TEST(Gae, DoesNotBootstrapAcrossADone) {
+  const double reward[] = {1, 2, 3, 4}, value[] = {0.5, 1.0, 2.0, 3.0};
+  const unsigned char done[] = {0, 1, 0, 1};
+  double adv[4];
+  GaeAdvantages<double>(reward, value, done, 4, 0.9, 0.8, adv);
+  // t=3: 4 - 3 = 1; t=2: 3 + 0.9 x 3 - 2 = 3.7, + 0.72 x 1 = 4.42;
+  // t=1: 2 - 1 = 1 (done); t=0: 1 + 0.9 x 1 - 0.5 = 1.4, + 0.72 x 1 = 2.12.
+  EXPECT_NEAR(adv[3], 1.0, 1e-12);
+  EXPECT_NEAR(adv[2], 4.42, 1e-12);
+  EXPECT_NEAR(adv[1], 1.0, 1e-12);
+  EXPECT_NEAR(adv[0], 2.12, 1e-12);
+}
+
+TEST(IntrinsicReward, BothFormsAtKnownLogits) {
+  const auto log_d = config::REWARD_LOG_D, neg = config::REWARD_NEG_LOG_ONE_MINUS_D;
+  EXPECT_NEAR(IntrinsicReward(0.0, log_d, -10), std::log(0.5), 1e-12);  // D = 1/2
+  EXPECT_NEAR(IntrinsicReward(0.0, neg, -10), -std::log(0.5), 1e-12);
+  // D = sigmoid(2): log D = -log(1 + e^-2) = -0.126928; -log(1 - D) = log(1 + e^2) = 2.126928.
+  EXPECT_NEAR(IntrinsicReward(2.0, log_d, -10), -0.1269280110429725, 1e-12);
+  EXPECT_NEAR(IntrinsicReward(2.0, neg, -10), 2.1269280110429727, 1e-12);
+  EXPECT_NEAR(IntrinsicReward(-2.0, log_d, -10), -2.1269280110429727, 1e-12);
+  // The clips: log D below -10, -log(1 - D) above 10.
+  EXPECT_EQ(IntrinsicReward(-20.0, log_d, -10), -10.0);
+  EXPECT_EQ(IntrinsicReward(30.0, neg, -10), 10.0);
+  EXPECT_NEAR(IntrinsicReward(-20.0, neg, -10), std::exp(-20.0), 1e-15);
 }
 
 }  // namespace
