@@ -12,7 +12,8 @@ jobs=${UAVMEC_JOBS:-2}
 packages=(cmake ninja-build g++ pkg-config
   libeigen3-dev cyclonedds-dev cyclonedds-tools libprotobuf-dev protobuf-compiler
   libspdlog-dev libcli11-dev libboost-math-dev libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev zlib1g-dev clang-format procps)
+  nlohmann-json3-dev zlib1g-dev clang-format procps
+  librsvg2-bin fonts-dejavu-core)  # rsvg-convert and a font for reproduce.sh's PNG figures
 
 install_packages() {
   local missing=()

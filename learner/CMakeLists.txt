@@ -10,3 +10,9 @@ target_link_libraries(uavmec_learner PRIVATE uavmec_learner_lib CLI11::CLI11)
 
 add_executable(uavmec_plot plot_main.cc)
 target_link_libraries(uavmec_plot PRIVATE uavmec_evaluation CLI11::CLI11)
+
+# The comparison of methods behind deploy/reproduce.sh (it also reads checkpoints for the resume).
+find_package(nlohmann_json REQUIRED)
+add_executable(uavmec_compare compare_main.cc)
+target_link_libraries(uavmec_compare PRIVATE uavmec_evaluation uavmec_rl CLI11::CLI11
+                                             nlohmann_json::nlohmann_json)

@@ -26,7 +26,8 @@ uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/wo
 uavmec_add_test(config_test SOURCES config/config_test.cc LIBS uavmec_config)
 target_compile_definitions(config_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 find_package(nlohmann_json REQUIRED)
-uavmec_add_test(eval_test SOURCES eval/eval_test.cc LIBS uavmec_evaluation nlohmann_json::nlohmann_json)
+uavmec_add_test(eval_test SOURCES eval/eval_test.cc eval/compare_test.cc
+                LIBS uavmec_evaluation nlohmann_json::nlohmann_json)
 
 if(UAVMEC_BUILD_BENCHMARKS)
   add_executable(uavmec_bench_sim bench/sim_bench.cc)

@@ -37,6 +37,7 @@ EvalResult Evaluate(const config::RunConfig& config, const PolicyFactory& make_p
   result.num_uavs = params.num_uavs;
   result.paths.assign(params.num_uavs, {});
   result.sd_serves.assign(params.num_sds, 0.0);
+  result.sd_serves_first.assign(params.num_sds, 0.0);
   std::vector<std::int64_t> ids(replicas);
   for (std::int64_t first = 0; first < options.episodes; first += replicas) {
     world.Reset(options.seed, first);
@@ -58,7 +59,9 @@ EvalResult Evaluate(const config::RunConfig& config, const PolicyFactory& make_p
         for (int u = 0; u < params.num_uavs; ++u) {
           const sim::SlotRecord& rec = world.sub(u).record(r);
           for (int k = 0; k < rec.num_connected; ++k) {
-            if (rec.connected[k].served) result.sd_serves[rec.connected[k].sd] += 1.0;
+            if (!rec.connected[k].served) continue;
+            result.sd_serves[rec.connected[k].sd] += 1.0;
+            if (first == 0 && r == 0) result.sd_serves_first[rec.connected[k].sd] += 1.0;
           }
         }
       }

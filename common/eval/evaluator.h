@@ -30,6 +30,7 @@ struct EvalResult {
   std::vector<std::vector<sim::EpisodeStats>> episodes;  // [episode][uav]
   std::vector<std::vector<sim::Point>> paths;            // episode 0: [uav][p_0 .. p_T]
   std::vector<double> sd_serves;                         // offloads per SD, summed over episodes
+  std::vector<double> sd_serves_first;                   // offloads per SD in episode 0
 };
 
 // With a trace the episodes are stepped one at a time, so its lines come out in slot order.

@@ -244,9 +244,28 @@ TEST_F(TraceTest, ReportAndPlotAreWritten) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n') > 100, true);
   EXPECT_NE(text.find("UAV 3"), std::string::npos);
-  EXPECT_NE(text.find("SD offloads per episode"), std::string::npos);
+  EXPECT_NE(text.find("SD offloads, episode 0"), std::string::npos);
   std::remove(svg.c_str());
   EXPECT_THROW(TraceWriter("/nonexistent/dir/trace.jsonl"), std::runtime_error);
+}
+
+// The plot draws episode 0's paths, so its SD colours must be episode 0's offloads too.
+TEST_F(TraceTest, PlotColoursSdsByTheEpisodeItDraws) {
+  ASSERT_EQ(result_.sd_serves_first.size(), result_.sd_serves.size());
+  std::vector<double> first(params_.num_sds, 0.0);
+  const auto lines = Lines();
+  for (const auto& l : lines) {
+    if (l["type"] != "step" || l["episode"] != 0) continue;
+    for (const auto& c : l["connected"]) {
+      if (c["served"]) first[c["sd"].get<int>()] += 1;
+    }
+  }
+  EXPECT_EQ(result_.sd_serves_first, first);
+  double all = 0, one = 0;
+  for (std::size_t m = 0; m < first.size(); ++m) all += result_.sd_serves[m], one += first[m];
+  EXPECT_GT(all, one);  // two episodes were evaluated
+  EXPECT_EQ(one, result_.episodes[0][0].offloads + result_.episodes[0][1].offloads +
+                     result_.episodes[0][2].offloads + result_.episodes[0][3].offloads);
 }
 
 }  // namespace

@@ -1,0 +1,94 @@
+// The paper's claims (Liu et al., Sec. IV; C1-C9 of the comparison run by deploy/reproduce.sh),
+// each judged across training seeds: a claim is a conjunction of comparisons between two methods
+// on one figure, and each comparison is a Welch t-test read against a practical margin.
+//
+// Reading a comparison of a against b (d = mean(a) - mean(b), [lo, hi] its 95% interval, m >= 0
+// the margin below which a difference does not matter):
+//   above      confirmed if lo > 0;   else refuted if hi < m   (a is at most negligibly above)
+//   below      confirmed if hi < 0;   else refuted if lo > -m
+//   not above  refuted if lo > 0;     else confirmed if hi < m
+//   not below  refuted if hi < 0;     else confirmed if lo > -m
+//   same as    confirmed if -m < lo and hi < m; refuted if lo > m or hi < -m
+//   far below  confirmed if hi < -m;  refuted if lo > -m      (m is then the "far" amount)
+//   zero       confirmed if every value of a is 0, else refuted (no test: a count)
+// Anything else is inconclusive, and so is a comparison without a variance to test (one seed).
+// A claim is refuted if any part is; otherwise "inconclusive: not run" if a method it needs was not
+// measured, inconclusive if any part is, and confirmed if every part is.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "eval/stats.h"
+
+namespace uavmec::eval {
+
+// method -> figure -> one value per training seed (a learned method), or a single value (Random
+// and the Expert: they do not learn, so they are one deterministic evaluation on the same tasks).
+using Measurements = std::map<std::string, std::map<std::string, std::vector<double>>>;
+
+enum class Relation { kAbove, kBelow, kNotAbove, kNotBelow, kSameAs, kFarBelow, kZero };
+enum class Verdict { kConfirmed, kRefuted, kInconclusive, kNotRun };
+
+struct Comparison {
+  std::string a, metric, b;  // b is empty for kZero
+  Relation relation = Relation::kAbove;
+  // The margin m: margin_abs + margin_rel * |mean(b)|.
+  double margin_abs = 0, margin_rel = 0;
+};
+
+struct PartResult {
+  Comparison cmp;
+  Verdict verdict = Verdict::kNotRun;
+  std::vector<std::string> missing;  // methods of cmp that were not measured
+  std::vector<double> a_values, b_values;
+  WelchResult test;
+  double margin = 0;  // m, absolute
+};
+
+struct ClaimResult {
+  std::string id, statement;
+  std::vector<PartResult> parts;
+  std::vector<std::string> notes;  // descriptive figures beside the tests
+  Verdict verdict = Verdict::kInconclusive;
+  std::vector<std::string> not_run;  // sorted, unique
+  // "confirmed", "refuted", "inconclusive", "inconclusive: not run (ddpg, maddpg)"; a refutation
+  // that stands on the methods that ran says which were missing: "refuted (not run: ddpg)".
+  std::string VerdictText() const;
+};
+
+Verdict Judge(Relation relation, const WelchResult& test, double margin);
+PartResult Compare(const Measurements& m, const Comparison& cmp);
+// Combines parts into the claim's verdict and not_run list, as the header describes.
+void Combine(ClaimResult* claim);
+
+// Tests are at 95% (WelchTest's default), and so is every interval printed.
+struct ClaimOptions {
+  double same_rel = 0.01;   // a difference under 1% of the reference's level is negligible
+  double far_rel = 0.10;    // "far" / "markedly": more than 10% of the reference's level
+  double converge_abs = 0;  // margin on the convergence episode (set to 10% of the budget)
+  double jain_abs = 0.02;   // margin on Jain's index
+  std::map<std::string, std::vector<std::string>> notes;  // extra notes by claim id
+};
+
+// Figure names the claims read (besides MetricNames() of report.h, from the evaluation):
+extern const char kTrainFinal[];     // mean training return over the last 10% of the episodes
+extern const char kTrainMean[];      // mean training return over the whole run (area / budget)
+extern const char kTrainConverge[];  // episodes until the curve first covers 90% of its rise
+extern const char kJain[];           // Jain's index of the SDs' offloads, mean over episodes
+extern const char kBoundaryExits[];  // slots whose flight ends outside the UAV's own sub-area
+
+std::vector<ClaimResult> JudgePaperClaims(const Measurements& m, const ClaimOptions& o);
+
+// "DPPOIL", "PPO", ... for the known methods; other names upper-cased.
+std::string MethodLabel(const std::string& method);
+// A figure's human name with its unit, e.g. "total delay T_total (s)".
+std::string MetricLabel(const std::string& metric);
+// Numbers as the tables print them: 4 significant digits, thousands without a fraction.
+std::string FormatNumber(double v);
+
+// The claims table (Markdown): claim, what was measured, the test, the verdict.
+std::string ClaimsTable(const std::vector<ClaimResult>& claims);
+
+}  // namespace uavmec::eval

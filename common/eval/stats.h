@@ -1,0 +1,32 @@
+// Statistics across training seeds for the comparison of methods (deploy/reproduce.sh): Welch's
+// unequal-variance t-test with the t-interval of the difference of means, and Jain's fairness
+// index. Intervals of one sample are eval::Summarize's (report.h).
+#pragma once
+
+#include <vector>
+
+namespace uavmec::eval {
+
+// Two-sided quantile t_{p, df} of Student's t (df may be fractional, as Welch's is).
+double StudentTQuantile(double p, double df);
+
+struct WelchResult {
+  // False when neither sample has two values: there is no variance to test against.
+  bool valid = false;
+  double mean_a = 0, mean_b = 0;
+  double diff = 0;                 // mean_a - mean_b
+  double t = 0, df = 0, p = 1;     // two-sided p-value
+  double ci_low = 0, ci_high = 0;  // the `level` interval of diff
+};
+
+// Welch's t-test of mean(a) against mean(b). A sample of one value is a constant reference (a
+// deterministic baseline evaluated once): its variance is 0 and the test becomes the one-sample t
+// of the other side, df = n - 1. Both variances 0: p is 0 if the means differ, else 1.
+WelchResult WelchTest(const std::vector<double>& a, const std::vector<double>& b,
+                      double level = 0.95);
+
+// Jain's index (sum x)^2 / (n sum x^2): 1 when every entry is equal, 1/n when one takes all.
+// NaN when every entry is 0 (nothing was shared).
+double JainIndex(const std::vector<double>& x);
+
+}  // namespace uavmec::eval

@@ -1,0 +1,253 @@
+// The comparison's statistics (Welch's t-test, Student-t intervals, Jain's index) against values
+// from textbook tables and hand computation, and the claim verdicts on synthetic measurements.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "eval/claims.h"
+#include "eval/report.h"
+#include "eval/stats.h"
+
+namespace uavmec::eval {
+namespace {
+
+TEST(StudentT, QuantilesMatchTheTable) {
+  // Two-sided 95% critical values of any t table.
+  EXPECT_NEAR(StudentTQuantile(0.975, 1), 12.706, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 4), 2.776, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.975, 10), 2.228, 5e-4);
+  EXPECT_NEAR(StudentTQuantile(0.95, 5), 2.015, 5e-4);
+}
+
+TEST(WelchTest, MatchesAHandComputation) {
+  // a: mean 3, variance 2.5; b: mean 6, variance 10; n = 5 each. se^2 = 0.5 + 2 = 2.5,
+  // t = -3 / sqrt(2.5) = -1.8974, df = 2.5^2 / (0.5^2 / 4 + 2^2 / 4) = 5.8824, and the two-sided
+  // p-value 0.10753 (t distribution integrated numerically; R's t.test gives the same).
+  const WelchResult r = WelchTest({1, 2, 3, 4, 5}, {2, 4, 6, 8, 10});
+  ASSERT_TRUE(r.valid);
+  EXPECT_DOUBLE_EQ(r.diff, -3.0);
+  EXPECT_NEAR(r.t, -1.8973666, 1e-6);
+  EXPECT_NEAR(r.df, 5.8823529, 1e-6);
+  EXPECT_NEAR(r.p, 0.1075312, 1e-6);
+  const double half = StudentTQuantile(0.975, r.df) * std::sqrt(2.5);
+  EXPECT_NEAR(r.ci_low, -3.0 - half, 1e-9);
+  EXPECT_NEAR(r.ci_high, -3.0 + half, 1e-9);
+  EXPECT_GT(r.ci_high, 0.0);  // p > 0.05: the interval holds 0
+}
+
+TEST(WelchTest, AgainstAConstantItIsTheOneSampleTest) {
+  // b is one value (a baseline's single evaluation): t = 3 / sqrt(2.5 / 5) = 4.2426 with 4 df,
+  // p = 0.013236; the interval is mean(a) - b -/+ t_{0.975, 4} sqrt(2.5 / 5), t_{0.975, 4} = 2.776.
+  const WelchResult r = WelchTest({1, 2, 3, 4, 5}, {0});
+  ASSERT_TRUE(r.valid);
+  EXPECT_NEAR(r.t, 4.2426407, 1e-6);
+  EXPECT_NEAR(r.df, 4.0, 1e-12);
+  EXPECT_NEAR(r.p, 0.0132356, 1e-6);
+  EXPECT_NEAR(r.ci_low, 3.0 - 2.7764451 * std::sqrt(0.5), 1e-6);
+  EXPECT_NEAR(r.ci_high, 3.0 + 2.7764451 * std::sqrt(0.5), 1e-6);
+  // The same interval as the one-sample Student-t interval of a, shifted by b.
+  const Summary s = Summarize({1, 2, 3, 4, 5});
+  EXPECT_NEAR(r.ci_low, s.ci_low, 1e-9);
+  // Swapping the sides negates t and the interval.
+  const WelchResult q = WelchTest({0}, {1, 2, 3, 4, 5});
+  EXPECT_NEAR(q.t, -r.t, 1e-12);
+  EXPECT_NEAR(q.ci_high, -r.ci_low, 1e-9);
+  EXPECT_NEAR(q.p, r.p, 1e-12);
+}
+
+TEST(WelchTest, DegenerateSamples) {
+  EXPECT_FALSE(WelchTest({1}, {2}).valid);  // no variance anywhere
+  EXPECT_FALSE(WelchTest({}, {1, 2}).valid);
+  const WelchResult same = WelchTest({2, 2, 2}, {2, 2});
+  ASSERT_TRUE(same.valid);
+  EXPECT_EQ(same.p, 1.0);
+  const WelchResult apart = WelchTest({3, 3, 3}, {2, 2});
+  ASSERT_TRUE(apart.valid);
+  EXPECT_EQ(apart.p, 0.0);
+  EXPECT_EQ(apart.ci_low, 1.0);
+  EXPECT_EQ(apart.ci_high, 1.0);
+}
+
+TEST(JainIndex, EqualSharesAndOneTakesAll) {
+  EXPECT_DOUBLE_EQ(JainIndex({3, 3, 3, 3}), 1.0);
+  EXPECT_DOUBLE_EQ(JainIndex({1, 0, 0, 0}), 0.25);
+  EXPECT_DOUBLE_EQ(JainIndex({1, 2, 3}), 36.0 / 42.0);
+  EXPECT_TRUE(std::isnan(JainIndex({0, 0})));
+}
+
+WelchResult Interval(double lo, double hi) {
+  WelchResult r;
+  r.valid = true;
+  r.ci_low = lo;
+  r.ci_high = hi;
+  r.diff = 0.5 * (lo + hi);
+  return r;
+}
+
+TEST(Judge, EachRelationAgainstItsMargin) {
+  using R = Relation;
+  using V = Verdict;
+  const double m = 1.0;
+  struct Case {
+    R relation;
+    double lo, hi;
+    V expected;
+  };
+  const Case cases[] = {
+      {R::kAbove, 0.5, 3, V::kConfirmed},      // clearly above 0
+      {R::kAbove, -0.5, 0.8, V::kRefuted},     // at most negligibly above
+      {R::kAbove, -3, -1, V::kRefuted},        // below
+      {R::kAbove, -0.5, 2, V::kInconclusive},  // could be either
+      {R::kAbove, 0.1, 0.5, V::kConfirmed},    // significant, if small, wins
+      {R::kBelow, -3, -0.5, V::kConfirmed},
+      {R::kBelow, -0.8, 0.5, V::kRefuted},
+      {R::kBelow, -2, 0.5, V::kInconclusive},
+      {R::kNotAbove, -2, 0.8, V::kConfirmed},  // at most negligibly above
+      {R::kNotAbove, 0.2, 2, V::kRefuted},     // significantly above
+      {R::kNotAbove, -0.5, 1.5, V::kInconclusive},
+      {R::kNotBelow, -0.8, 2, V::kConfirmed},
+      {R::kNotBelow, -2, -0.2, V::kRefuted},
+      {R::kNotBelow, -1.5, 0.5, V::kInconclusive},
+      {R::kSameAs, -0.9, 0.9, V::kConfirmed},
+      {R::kSameAs, 1.2, 3, V::kRefuted},
+      {R::kSameAs, -3, -1.2, V::kRefuted},
+      {R::kSameAs, -0.5, 1.5, V::kInconclusive},
+      {R::kFarBelow, -5, -1.5, V::kConfirmed},
+      {R::kFarBelow, -0.9, 2, V::kRefuted},
+      {R::kFarBelow, -2, -0.5, V::kInconclusive},
+  };
+  for (const auto& c : cases) {
+    EXPECT_EQ(Judge(c.relation, Interval(c.lo, c.hi), m), c.expected)
+        << "relation " << static_cast<int>(c.relation) << " [" << c.lo << ", " << c.hi << "]";
+  }
+  WelchResult invalid;
+  EXPECT_EQ(Judge(R::kAbove, invalid, m), V::kInconclusive);
+}
+
+// Five seeds around `mean`, spread +-2.
+std::vector<double> Seeds(double mean) { return {mean - 2, mean - 1, mean, mean + 1, mean + 2}; }
+
+TEST(Compare, MarginIsRelativeToTheSecondMethod) {
+  Measurements m;
+  m["dppoil"]["offloads"] = Seeds(470.5);
+  m["ppo"]["offloads"] = Seeds(470);
+  Comparison c;
+  c.a = "dppoil";
+  c.b = "ppo";
+  c.metric = "offloads";
+  c.relation = Relation::kAbove;
+  c.margin_rel = 0.01;  // 4.7 offloads
+  const PartResult r = Compare(m, c);
+  EXPECT_NEAR(r.margin, 4.7, 1e-12);
+  EXPECT_EQ(r.verdict, Verdict::kRefuted);  // the interval [-1.8, 2.8] lies under 4.7
+  c.margin_rel = 0;
+  EXPECT_EQ(Compare(m, c).verdict, Verdict::kInconclusive);
+  c.b = "ddpg";
+  const PartResult missing = Compare(m, c);
+  EXPECT_EQ(missing.verdict, Verdict::kNotRun);
+  EXPECT_EQ(missing.missing, std::vector<std::string>{"ddpg"});
+}
+
+TEST(Combine, RefutedWinsThenNotRunThenInconclusive) {
+  auto claim = [](std::vector<std::pair<Verdict, std::string>> parts) {
+    ClaimResult c;
+    for (auto& [v, missing] : parts) {
+      PartResult p;
+      p.verdict = v;
+      if (!missing.empty()) p.missing = {missing};
+      c.parts.push_back(p);
+    }
+    Combine(&c);
+    return c;
+  };
+  EXPECT_EQ(claim({{Verdict::kConfirmed, ""}, {Verdict::kConfirmed, ""}}).VerdictText(),
+            "confirmed");
+  EXPECT_EQ(claim({{Verdict::kConfirmed, ""}, {Verdict::kInconclusive, ""}}).VerdictText(),
+            "inconclusive");
+  EXPECT_EQ(claim({{Verdict::kConfirmed, ""},
+                   {Verdict::kNotRun, "maddpg"},
+                   {Verdict::kNotRun, "ddpg"},
+                   {Verdict::kNotRun, "ddpg"}})
+                .VerdictText(),
+            "inconclusive: not run (ddpg, maddpg)");
+  EXPECT_EQ(claim({{Verdict::kRefuted, ""}, {Verdict::kNotRun, "ddpg"}}).VerdictText(),
+            "refuted (not run: ddpg)");
+  EXPECT_EQ(claim({{Verdict::kRefuted, ""}, {Verdict::kConfirmed, ""}}).VerdictText(), "refuted");
+}
+
+const ClaimResult& Find(const std::vector<ClaimResult>& claims, const std::string& id) {
+  for (const auto& c : claims) {
+    if (c.id == id) return c;
+  }
+  throw std::runtime_error("no claim " + id);
+}
+
+TEST(PaperClaims, VerdictsOnSyntheticMeasurements) {
+  Measurements m;
+  // DPPOIL offloads more, with more total delay and energy and less average delay than PPO;
+  // MAPPO is worse than PPO; nobody leaves their sub-area; Random is a single evaluation.
+  m["dppoil"]["offloads"] = Seeds(500);
+  m["ppo"]["offloads"] = Seeds(450);
+  m["mappo"]["offloads"] = Seeds(440);
+  m["random"]["offloads"] = {268};
+  m["dppoil"]["T_total"] = Seeds(450);
+  m["ppo"]["T_total"] = Seeds(400);
+  m["dppoil"]["avg_delay"] = {0.80, 0.81, 0.82, 0.81, 0.80};
+  m["ppo"]["avg_delay"] = {0.90, 0.91, 0.92, 0.91, 0.90};
+  m["dppoil"]["E_total"] = Seeds(100000);
+  m["ppo"]["E_total"] = Seeds(90000);
+  m["ppo"]["extrinsic_return"] = Seeds(13800);
+  m["mappo"]["extrinsic_return"] = Seeds(13500);
+  m["ppo"][kTrainFinal] = Seeds(13800);
+  m["mappo"][kTrainFinal] = Seeds(13600);
+  m["dppoil"][kBoundaryExits] = {0, 0, 0, 0, 0};
+  m["dppoil"][kJain] = {0.60, 0.61, 0.62, 0.61, 0.60};
+  m["ppo"][kJain] = {0.60, 0.61, 0.60, 0.61, 0.60};
+  m["random"][kJain] = {0.40};
+  ClaimOptions o;
+  o.converge_abs = 400;
+  const auto claims = JudgePaperClaims(m, o);
+  ASSERT_EQ(claims.size(), 9u);
+  EXPECT_EQ(Find(claims, "C3").VerdictText(), "confirmed");  // MAPPO not better than PPO
+  EXPECT_EQ(Find(claims, "C5").VerdictText(), "inconclusive: not run (ddpg, maddpg)");
+  EXPECT_EQ(Find(claims, "C6").VerdictText(), "confirmed");
+  EXPECT_EQ(Find(claims, "C7").VerdictText(), "confirmed");
+  EXPECT_EQ(Find(claims, "C8").VerdictText(), "inconclusive: not run (ddpg, maddpg)");
+  EXPECT_EQ(Find(claims, "C9").VerdictText(), "confirmed");
+  EXPECT_EQ(Find(claims, "C4").VerdictText(), "inconclusive: not run (ddpg, maddpg)");
+
+  // A claim that fails on the methods that ran is refuted, whatever else is missing.
+  m["dppoil"]["offloads"] = Seeds(450);
+  EXPECT_EQ(Find(JudgePaperClaims(m, o), "C5").VerdictText(), "refuted (not run: ddpg, maddpg)");
+  m["dppoil"][kBoundaryExits] = {0, 0, 1, 0, 0};
+  EXPECT_EQ(Find(JudgePaperClaims(m, o), "C9").VerdictText(), "refuted");
+  // Without DPPOIL every claim about it is not run.
+  m.erase("dppoil");
+  const auto without = JudgePaperClaims(m, o);
+  EXPECT_EQ(Find(without, "C6").VerdictText(), "inconclusive: not run (dppoil)");
+  EXPECT_EQ(Find(without, "C9").VerdictText(), "inconclusive: not run (dppoil)");
+}
+
+TEST(PaperClaims, TableHasARowPerClaim) {
+  Measurements m;
+  m["ppo"][kTrainFinal] = Seeds(13800);
+  m["mappo"][kTrainFinal] = Seeds(13600);
+  const std::string table = ClaimsTable(JudgePaperClaims(m, ClaimOptions{}));
+  for (int i = 1; i <= 9; ++i) {
+    EXPECT_NE(table.find("| C" + std::to_string(i) + " |"), std::string::npos) << i;
+  }
+  EXPECT_NE(table.find("**confirmed**"), std::string::npos);  // C3
+  EXPECT_NE(table.find("13,600 [13,598, 13,602] vs 13,800 [13,798, 13,802]"), std::string::npos);
+}
+
+TEST(FormatNumber, ThousandsAndSignificantDigits) {
+  EXPECT_EQ(FormatNumber(13800), "13,800");
+  EXPECT_EQ(FormatNumber(1234567), "1,234,567");
+  EXPECT_EQ(FormatNumber(-105380.4), "-105,380");
+  EXPECT_EQ(FormatNumber(469.71), "469.7");
+  EXPECT_EQ(FormatNumber(0.91234), "0.9123");
+  EXPECT_EQ(FormatNumber(NAN), "n/a");
+}
+
+}  // namespace
+}  // namespace uavmec::eval
