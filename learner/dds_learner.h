@@ -1,6 +1,6 @@
 // The learner process's DDS mode: the learning core fed by rollout workers and the expert
-// generator over topics (docs/architecture.md). Every inbound sample is validated before use; a bad one is
-// dropped, counted by cause, and logged once per (cause, sender).
+// generator over topics (docs/architecture.md). Every inbound sample is validated before use; a bad
+// one is dropped, counted by cause, and logged once per (cause, sender).
 #pragma once
 
 #include "learner/options.h"

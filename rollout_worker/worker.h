@@ -1,6 +1,6 @@
-// The rollout worker (docs/architecture.md "Processes"): one UAV's sub-area stepped for E replicas, in lockstep
-// with the other workers of its world over UavState, acting with the learner's latest weights and
-// publishing one Trajectory per batch.
+// The rollout worker (docs/architecture.md "Processes"): one UAV's sub-area stepped for E replicas,
+// in lockstep with the other workers of its world over UavState, acting with the learner's latest
+// weights and publishing one Trajectory per batch.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,6 @@
-// The two action distributions of docs/model.md section 7, batched over columns (column i is sample i).
-// Each computes what PPO needs: sampling, log-probabilities and entropies, and the gradients of a
-// weighted sum of those w.r.t. the network outputs, to feed Mlp::Backward.
+// The two action distributions of docs/model.md section 7, batched over columns (column i is sample
+// i). Each computes what PPO needs: sampling, log-probabilities and entropies, and the gradients of
+// a weighted sum of those w.r.t. the network outputs, to feed Mlp::Backward.
 //
 // Gradient convention: given per-sample weights w (1 x B), typically w_i = dL/dlogp_i, the
 // *Grad functions overwrite (not accumulate) their outputs with d(sum_i w_i f_i)/d(input).

@@ -26,10 +26,10 @@ class RandomPolicy : public Policy {
 // fairness x feasible over SDs within R of it, feasibility judged with the rate from that point
 // (ties to the lowest SD index). Flight: straight to it, at most d_max. Allocation: f_min / (1 -
 // 1e-3) to connected SDs in increasing f_min order while capacity lasts; the remainder is shared
-// among the SDs so allocated in proportion to their f_min (decision: docs/model.md section 10: the paper leaves "the
-// remainder" unassigned; giving it to the SDs being served shortens their delay and is what r_Res
-// pays for); idle only when nothing is allocated. The simplex is smoothed into the Dirichlet's
-// support: (1 - 1e-3) a2 + 1e-3 / (S + 1).
+// among the SDs so allocated in proportion to their f_min (decision: docs/model.md section 10: the
+// paper leaves "the remainder" unassigned; giving it to the SDs being served shortens their delay
+// and is what r_Res pays for); idle only when nothing is allocated. The simplex is smoothed into
+// the Dirichlet's support: (1 - 1e-3) a2 + 1e-3 / (S + 1).
 class ExpertPolicy : public Policy {
  public:
   ExpertPolicy(const SimParams& params, const SubAreaBatch& sub);

@@ -1,5 +1,5 @@
-// Plain parameters of the simulator (docs/model.md sections 1, 2 and 6). The simulator knows nothing of
-// protobuf: common/config converts a RunConfig into this struct once.
+// Plain parameters of the simulator (docs/model.md sections 1, 2 and 6). The simulator knows
+// nothing of protobuf: common/config converts a RunConfig into this struct once.
 #pragma once
 
 #include <array>

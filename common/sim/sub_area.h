@@ -1,6 +1,7 @@
 // One UAV's sub-area, stepped for E replicas at once: the unit one rollout worker owns.
 //
-// A slot (docs/model.md section 3) is split where the other UAVs' positions are needed from outside:
+// A slot (docs/model.md section 3) is split where the other UAVs' positions are needed from
+// outside:
 //   Observe(all_positions)      o_t at p_t (needs the other UAVs' p_t)
 //   Step(a1, a2)                connect, allocate, serve, fly: positions become p_{t+1}
 //   FinishSlot(all_next)        U2U term and reward on p_{t+1}, then new tasks for slot t+1
