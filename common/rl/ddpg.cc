@@ -97,16 +97,8 @@ UpdateStats Ddpg::Train(int agent, const std::vector<const Trajectory*>& batch) 
     actor_q += learner.ActorStep(s.obs_n, &s.x, od, &grad_actor);
     learner.Polyak(ddpg.tau());
   }
-  AverageOver({&critic_loss, &actor_q, &grad_actor, &grad_critic}, steps);
-  UpdateStats out;
-  out.Set("critic_loss", critic_loss);
-  out.Set("actor_q", actor_q);
-  out.Set("grad_norm_actor", grad_actor);
-  out.Set("grad_norm_critic", grad_critic);
-  out.Set("gradient_steps", steps);
-  out.Set("replay_size", static_cast<double>(replay.size()));
-  out.samples = static_cast<int>(transitions);
-  return out;
+  return OffPolicyStats(critic_loss, actor_q, grad_actor, grad_critic, steps, replay.size(),
+                        transitions);
 }
 
 std::vector<UpdateStats> Ddpg::Update(const Round& round, const ParallelFor& parallel) {
@@ -122,10 +114,7 @@ ActorWeights Ddpg::Weights(int agent, int uav, std::int64_t version) const {
 
 void Ddpg::Save(checkpoint::Checkpoint* ckpt) const {
   for (int a = 0; a < static_cast<int>(learners_.size()); ++a) {
-    checkpoint::Agent* out = ckpt->mutable_agents(a);
-    SaveNetworks(learners_[a]->Networks(), out->mutable_networks());
-    SaveStats(learners_[a]->actor().obs_norm(), out->mutable_obs_stats());
-    SaveRng(learners_[a]->rng(), out->mutable_rng_state());
+    learners_[a]->Save(ckpt->mutable_agents(a));
     if (config_.ddpg().checkpoint_replay()) {
       replay_[a]->Save(ckpt->mutable_algorithm_state()->add_replays());
     }
@@ -141,10 +130,7 @@ void Ddpg::Restore(const checkpoint::Checkpoint& ckpt) {
   }
   for (int a = 0; a < static_cast<int>(learners_.size()); ++a) {
     const std::string who = "agent " + std::to_string(a);
-    const checkpoint::Agent& in = ckpt.agents(a);
-    LoadNetworks(in.networks(), learners_[a]->Networks(), who);
-    LoadStats(in.obs_stats(), &learners_[a]->actor().obs_norm(), who + " observation normaliser");
-    LoadRng(in.rng_state(), &learners_[a]->rng(), who);
+    learners_[a]->Restore(ckpt.agents(a), who);
     // Without a stored buffer (ddpg.checkpoint_replay false) the resumed learner refills it.
     if (!replays.empty()) replay_[a]->Load(replays[a], who);
   }

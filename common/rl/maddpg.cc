@@ -123,16 +123,10 @@ std::vector<UpdateStats> Maddpg::Update(const Round& round, const ParallelFor& p
       learner.Polyak(ddpg.tau());
     });
   }
-  std::vector<UpdateStats> out(n);
+  std::vector<UpdateStats> out;
   for (int a = 0; a < n; ++a) {
-    AverageOver({&critic_loss[a], &actor_q[a], &grad_actor[a], &grad_critic[a]}, steps);
-    out[a].Set("critic_loss", critic_loss[a]);
-    out[a].Set("actor_q", actor_q[a]);
-    out[a].Set("grad_norm_actor", grad_actor[a]);
-    out[a].Set("grad_norm_critic", grad_critic[a]);
-    out[a].Set("gradient_steps", steps);
-    out[a].Set("replay_size", static_cast<double>(replay_.size()));
-    out[a].samples = static_cast<int>(transitions);
+    out.push_back(OffPolicyStats(critic_loss[a], actor_q[a], grad_actor[a], grad_critic[a], steps,
+                                 replay_.size(), transitions));
   }
   return out;
 }
@@ -143,10 +137,7 @@ ActorWeights Maddpg::Weights(int agent, int uav, std::int64_t version) const {
 
 void Maddpg::Save(checkpoint::Checkpoint* ckpt) const {
   for (int a = 0; a < static_cast<int>(learners_.size()); ++a) {
-    checkpoint::Agent* out = ckpt->mutable_agents(a);
-    SaveNetworks(learners_[a]->Networks(), out->mutable_networks());
-    SaveStats(learners_[a]->actor().obs_norm(), out->mutable_obs_stats());
-    SaveRng(learners_[a]->rng(), out->mutable_rng_state());
+    learners_[a]->Save(ckpt->mutable_agents(a));
   }
   checkpoint::AlgorithmState* state = ckpt->mutable_algorithm_state();
   SaveRng(rng_, state->mutable_rng_state());
@@ -160,11 +151,7 @@ void Maddpg::Restore(const checkpoint::Checkpoint& ckpt) {
                                 std::to_string(state.replays_size()));
   }
   for (int a = 0; a < static_cast<int>(learners_.size()); ++a) {
-    const std::string who = "agent " + std::to_string(a);
-    const checkpoint::Agent& in = ckpt.agents(a);
-    LoadNetworks(in.networks(), learners_[a]->Networks(), who);
-    LoadStats(in.obs_stats(), &learners_[a]->actor().obs_norm(), who + " observation normaliser");
-    LoadRng(in.rng_state(), &learners_[a]->rng(), who);
+    learners_[a]->Restore(ckpt.agents(a), "agent " + std::to_string(a));
   }
   LoadRng(state.rng_state(), &rng_, "MADDPG minibatch");
   if (state.replays_size() == 1) replay_.Load(state.replays(0), "MADDPG joint");

@@ -144,6 +144,33 @@ void DeterministicLearner::Polyak(double tau) {
   PolyakUpdate(critic_, tau, &target_critic_);
 }
 
+UpdateStats OffPolicyStats(double critic_loss, double actor_q, double grad_actor,
+                           double grad_critic, int steps, std::int64_t replay_size,
+                           std::int64_t transitions) {
+  AverageOver({&critic_loss, &actor_q, &grad_actor, &grad_critic}, steps);
+  UpdateStats out;
+  out.Set("critic_loss", critic_loss);
+  out.Set("actor_q", actor_q);
+  out.Set("grad_norm_actor", grad_actor);
+  out.Set("grad_norm_critic", grad_critic);
+  out.Set("gradient_steps", steps);
+  out.Set("replay_size", static_cast<double>(replay_size));
+  out.samples = static_cast<int>(transitions);
+  return out;
+}
+
+void DeterministicLearner::Save(checkpoint::Agent* out) {
+  SaveNetworks(Networks(), out->mutable_networks());
+  SaveStats(actor_.obs_norm(), out->mutable_obs_stats());
+  SaveRng(rng_, out->mutable_rng_state());
+}
+
+void DeterministicLearner::Restore(const checkpoint::Agent& in, const std::string& who) {
+  LoadNetworks(in.networks(), Networks(), who);
+  LoadStats(in.obs_stats(), &actor_.obs_norm(), who + " observation normaliser");
+  LoadRng(in.rng_state(), &rng_, who);
+}
+
 std::vector<NetworkState> DeterministicLearner::Networks() {
   return {{"flight", &actor_.flight(), &flight_adam_}, {"alloc", &actor_.alloc(), &alloc_adam_},
           {"critic", &critic_, &critic_adam_},         {"target_flight", &target_flight_, nullptr},

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "base/rng.h"
@@ -18,6 +19,7 @@
 #include "nn/mlp.h"
 #include "nn/optimizer.h"
 #include "rl/actor.h"
+#include "rl/algorithm.h"
 #include "rl/checkpoint_state.h"
 
 namespace uavmec::rl {
@@ -31,6 +33,12 @@ void TanhBackward(const Eigen::MatrixXf& y, const Eigen::MatrixXf& dy, Eigen::Ma
 
 // Polyak averaging: target <- tau online + (1 - tau) target, parameter by parameter.
 void PolyakUpdate(const nn::Mlp<float>& online, double tau, nn::Mlp<float>* target);
+
+// The figures of one agent's off-policy round (OffPolicyMetricNames' columns): sums over the
+// round's gradient steps, averaged here.
+UpdateStats OffPolicyStats(double critic_loss, double actor_q, double grad_actor,
+                           double grad_critic, int steps, std::int64_t replay_size,
+                           std::int64_t transitions);
 
 // One agent's deterministic actor (tanh flight, softmax allocation; its observation normaliser
 // is the actor's) and Q critic of `critic_input` inputs, both with targets.
@@ -62,6 +70,9 @@ class DeterministicLearner {
 
   // Checkpoint order: flight (actor), alloc, critic, then their targets (no optimiser).
   std::vector<NetworkState> Networks();
+  // Networks, observation normaliser and RNG into / out of one checkpoint agent.
+  void Save(checkpoint::Agent* out);
+  void Restore(const checkpoint::Agent& in, const std::string& who);
   void SetLearningRates(double actor_lr, double critic_lr);
 
  private:
