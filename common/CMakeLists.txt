@@ -18,7 +18,7 @@ add_library(uavmec_config STATIC config/config.cc)
 target_link_libraries(uavmec_config PUBLIC uavmec_sim uavmec_proto)
 
 add_library(uavmec_evaluation STATIC eval/evaluator.cc eval/report.cc eval/trace.cc eval/plot.cc
-  eval/stats.cc eval/claims.cc)
+  eval/stats.cc eval/claims.cc eval/csv.cc)
 target_link_libraries(uavmec_evaluation PUBLIC uavmec_sim uavmec_config Boost::boost)
 
 foreach(part ${UAVMEC_PARTS})

@@ -15,6 +15,7 @@
 
 #include "config/config.h"
 #include "eval/claims.h"
+#include "eval/csv.h"
 #include "eval/json.h"
 #include "eval/plot.h"
 #include "eval/report.h"
@@ -33,37 +34,6 @@ std::vector<std::string> SplitList(const std::string& s) {
   std::stringstream ss(s);
   for (std::string item; std::getline(ss, item, ',');) {
     if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-// The named columns of a CSV with a header row.
-std::map<std::string, std::vector<double>> ReadColumns(const std::string& path,
-                                                       const std::vector<std::string>& names) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + " is empty");
-  std::vector<std::string> header;
-  std::stringstream hs(line);
-  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
-  std::map<std::string, std::size_t> index;
-  for (const auto& n : names) {
-    const auto it = std::find(header.begin(), header.end(), n);
-    if (it == header.end()) throw std::runtime_error(path + " has no column '" + n + "'");
-    index[n] = static_cast<std::size_t>(it - header.begin());
-  }
-  std::map<std::string, std::vector<double>> out;
-  for (int row = 2; std::getline(in, line); ++row) {
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
-    if (cells.size() != header.size()) {
-      throw std::runtime_error(path + ":" + std::to_string(row) + ": " +
-                               std::to_string(cells.size()) + " cells, header has " +
-                               std::to_string(header.size()));
-    }
-    for (const auto& [n, i] : index) out[n].push_back(std::stod(cells[i]));
   }
   return out;
 }
@@ -287,7 +257,7 @@ int Compare(const Job& job) {
     if (IsBaseline(m)) continue;
     for (int s = 1; s <= job.seeds; ++s) {
       const std::string cell = job.dir + "/cells/" + m + "_s" + std::to_string(s);
-      auto cols = ReadColumns(cell + "/metrics.csv", {"episodes", "return", "wall_s"});
+      auto cols = ev::ReadCsvColumns(cell + "/metrics.csv", {"episodes", "return", "wall_s"});
       if (cols["episodes"].empty()) throw std::runtime_error(cell + "/metrics.csv has no rows");
       bins = std::min<int>(bins, static_cast<int>(cols["episodes"].size()));
       raw[m][s] = std::move(cols);
