@@ -19,9 +19,9 @@ using namespace std::chrono_literals;
 class Reproduce : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (std::system("command -v rsvg-convert > /dev/null") != 0) {
-      GTEST_SKIP() << "rsvg-convert missing (librsvg2-bin, installed by deploy/setup.sh)";
-    }
+    // deploy/setup.sh installs it; a machine without it fails here rather than skipping.
+    ASSERT_EQ(std::system("command -v rsvg-convert > /dev/null"), 0)
+        << "rsvg-convert missing (librsvg2-bin, installed by deploy/setup.sh)";
     dir_ = ::testing::TempDir() + "/uavmec_reproduce_" + std::to_string(getpid());
     fs::remove_all(dir_);
     setenv("UAVMEC_BIN", UAVMEC_BIN_DIR, 1);
