@@ -1,9 +1,11 @@
 #include "transport/entity.h"
 
+#include <net/if.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "transport/check.h"
 #include "transport/qos.h"
@@ -31,8 +33,23 @@ void Entity::Reset() noexcept {
   handle_ = 0;
 }
 
-Participant::Participant(dds_domainid_t domain)
-    : entity_(Check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant")) {}
+// Cyclone reports a refused profile setting only as a bare "Error" code (its own line on stderr
+// says which setting), so the exception names what an operator sets: the profile and the interface.
+Participant::Participant(dds_domainid_t domain) {
+  const dds_entity_t handle = dds_create_participant(domain, nullptr, nullptr);
+  if (handle < 0) {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    const char* iface = std::getenv("UAVMEC_DDS_INTERFACE");
+    const std::string on =
+        domain == DDS_DOMAIN_DEFAULT ? "the default domain" : "domain " + std::to_string(domain);
+    std::string what = "dds_create_participant on " + on +
+                       " with CYCLONEDDS_URI=" + (uri ? uri : "(unset: Cyclone's defaults)") +
+                       " and UAVMEC_DDS_INTERFACE=" + (iface ? iface : "(unset)");
+    if (iface && *iface && if_nametoindex(iface) == 0) what += " (no such interface on this host)";
+    throw DdsError(handle, what);
+  }
+  entity_ = Entity(handle);
+}
 
 Publisher::Publisher(const Participant& participant, std::string_view partition)
     : partition_(partition) {

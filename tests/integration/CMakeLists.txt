@@ -12,3 +12,9 @@ uavmec_add_test(reproduce_test SOURCES reproduce_test.cc LIBS nlohmann_json::nlo
 target_compile_definitions(reproduce_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(reproduce_test uavmec_learner uavmec_eval uavmec_compare)
+
+# A wrong or missing network interface in a DDS profile: each process names it and the profile.
+uavmec_add_test(dds_profile_test SOURCES dds_profile_test.cc LABELS "integration;dds" TIMEOUT 120)
+target_compile_definitions(dds_profile_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(dds_profile_test uavmec_learner uavmec_worker uavmec_expert)
