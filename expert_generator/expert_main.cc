@@ -1,6 +1,7 @@
 // uavmec_expert: runs the heuristic Expert on whole in-process worlds and publishes its
 // (o, flight, alloc) samples per UAV to the learner until the learner's expert buffer is full.
-// Exit codes as uavmec_worker's: 0 done, 2 error, 3 config mismatch, 4 learner gone.
+// Exit codes as uavmec_worker's: 0 done, 2 error, 3 config mismatch, 4 no learner at the start,
+// 5 stalled (run.stall_timeout_s). A learner that goes quiet is waited for, saying so.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -19,7 +20,7 @@
 namespace {
 
 using uavmec::transport::ExitError;
-using uavmec::transport::kExitLearnerGone;
+using uavmec::transport::kExitStalled;
 
 struct Options {
   std::string config_path, run;
@@ -62,17 +63,24 @@ int RunExpert(const Options& o) {
   config::ValidateConfig(cfg);
   transport::RunSession session(o.run, o.domain);
   spdlog::info("uavmec_expert: run '{}' domain {}", o.run, o.domain);
-  const auto info =
-      uavmec::transport::WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
   // The learner's E, groups and sync mode and lag: the expert's episodes do not depend on them (a
   // batch size only groups the same episodes), so they are not this process's to disagree with.
-  cfg.mutable_run()->set_replicas(static_cast<int>(info->replicas));
-  cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
-  cfg.mutable_run()->set_sync(info->sync_mode);
-  cfg.mutable_run()->set_sync_lag(static_cast<int>(info->sync_lag));
-  uavmec::transport::CheckSameConfig(cfg, *info);
+  auto with_learners_choices = [cfg](const uavmec_RunInfo& info) {
+    config::RunConfig c = cfg;
+    c.mutable_run()->set_replicas(static_cast<int>(info.replicas));
+    c.mutable_run()->set_groups(static_cast<int>(info.groups));
+    c.mutable_run()->set_sync(info.sync_mode);
+    c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
+    return c;
+  };
+  const auto info = uavmec::transport::WaitForRunInfo(
+      session, o.run, o.domain, o.learner_timeout_s, [&](const uavmec_RunInfo& i) {
+        return transport::ConfigMismatch(with_learners_choices(i), i);
+      });
+  cfg = with_learners_choices(*info);
   // The buffer size is the learner's (gail is not part of the rollout config hash).
-  const config::RunConfig learners = config::ParseConfig(info->config_text, "RunInfo.config_text");
+  const config::RunConfig learners = transport::LearnerConfig(*info);
+  const double stall_s = learners.run().stall_timeout_s();
   const std::int64_t buffer_episodes = learners.gail().expert_buffer_episodes();
   const int batch = o.replicas > 0 ? o.replicas : static_cast<int>(info->replicas);
 
@@ -81,25 +89,36 @@ int RunExpert(const Options& o) {
   const std::uint64_t seed = uavmec::HashSeed({cfg.run().seed(), 0xe4e7u});
   transport::Writer<uavmec_ExpertSamples> writer(session.publisher());
   uavmec::transport::LearnerWatch watch(session);
-  // Samples written before the learner's reader matched would be lost (volatile topic).
-  while (!writer.WaitForMatch(DDS_MSECS(100))) {
+  watch.Follow(info->incarnation);
+  // Says every kWaitReportS what it waits for; gives up after run.stall_timeout_s if that is set.
+  auto report_wait = [&, next_log = std::chrono::steady_clock::now()](
+                         std::chrono::steady_clock::time_point since,
+                         const std::string& what) mutable {
     uavmec::transport::ThrowIfStopped();
-    watch.Poll();
-    if (watch.SilentFor() > o.learner_timeout_s) {
-      throw ExitError(kExitLearnerGone, "no ExpertSamples reader (learner) matched");
+    const auto now = std::chrono::steady_clock::now();
+    const double waited = std::chrono::duration<double>(now - since).count();
+    if (waited >= uavmec::transport::kWaitReportS && now >= next_log) {
+      spdlog::info("uavmec_expert: waiting {:.0f} s for {} (learner last heard {:.0f} s ago)",
+                   waited, what, watch.SilentFor());
+      next_log = now + std::chrono::seconds(static_cast<int>(uavmec::transport::kWaitReportS));
     }
+    if (stall_s > 0 && waited >= stall_s) {
+      throw ExitError(kExitStalled, "stalled: waited " + std::to_string(static_cast<int>(waited)) +
+                                        " s (run.stall_timeout_s) for " + what);
+    }
+  };
+  // Samples written before the learner's reader matched would be lost (volatile topic).
+  const auto match_since = std::chrono::steady_clock::now();
+  while (!writer.WaitForMatch(DDS_MSECS(100))) {
+    watch.Poll();
+    report_wait(match_since, "the learner's ExpertSamples reader to match");
   }
 
   const int n = params.num_uavs;
   std::vector<std::uint32_t> seq(n, 0);
   std::vector<std::int64_t> published(n, 0);
-  auto check_learner = [&] {
-    uavmec::transport::ThrowIfStopped();
-    if (watch.SilentFor() > o.learner_timeout_s) {
-      throw ExitError(kExitLearnerGone, "the learner is gone: no LearnerStatus for " +
-                                            std::to_string(static_cast<int>(o.learner_timeout_s)) +
-                                            " s");
-    }
+  auto check_learner = [&](std::chrono::steady_clock::time_point since) {
+    report_wait(since, "the learner to fill its expert buffer");
   };
   // True once the learner is full or every uav has its --max-samples.
   auto done = [&] {
@@ -123,9 +142,10 @@ int RunExpert(const Options& o) {
         transport::BindExpertSamples(slice, seq[u], &s);
         // Keep-all with limits: a full learner reader blocks the write (back-pressure); retry
         // until it drains, unless the learner is full or gone meanwhile.
+        const auto since = std::chrono::steady_clock::now();
         while (!writer.TryWrite(s)) {
           if (done()) return;
-          check_learner();
+          check_learner(since);
         }
         ++seq[u];
         published[u] += count;
@@ -140,8 +160,9 @@ int RunExpert(const Options& o) {
   std::int64_t episode = buffer_episodes;
   // More only if the learner is still not full (it dropped samples, or restarted empty).
   auto next_refill = std::chrono::steady_clock::now() + kRefillWait;
+  const auto refill_since = std::chrono::steady_clock::now();
   while (!done()) {
-    check_learner();
+    check_learner(refill_since);
     if (std::chrono::steady_clock::now() >= next_refill) {
       publish(uavmec::rl::CollectExpertSamples(params, layout, batch, seed, episode, batch));
       episode += batch;
@@ -172,7 +193,8 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(0, 1000000000))
       ->capture_default_str();
   app.add_option("--learner-timeout", o.learner_timeout_s,
-                 "Seconds without the learner before exiting with 4")
+                 "Seconds to wait for the run's RunInfo at the start before exiting with 4 (once "
+                 "joined, a quiet learner is waited for: see run.stall_timeout_s)")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
   try {

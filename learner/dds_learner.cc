@@ -7,9 +7,11 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <random>
 #include <set>
 
 #include "config/config.h"
@@ -19,6 +21,8 @@
 #include "transport/convert.h"
 #include "transport/endpoint.h"
 #include "transport/entity.h"
+#include "transport/ownership.h"
+#include "transport/run_member.h"
 #include "transport/validate.h"
 
 namespace uavmec::learner {
@@ -27,12 +31,41 @@ namespace {
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-// Duplicate and gap detection per sender. A restarted worker is a new DDS writer (a new
-// publication handle) and starts its fragment_seq again at 0.
+using transport::ExitError;
+using transport::Ownership;
+using SenderKey = std::pair<std::uint32_t, std::uint32_t>;  // (group, uav)
+
+// How long a starting learner listens for another learner of the same run before it speaks.
+constexpr auto kOtherLearnerProbe = std::chrono::milliseconds(1500);
+// fragment_seqs remembered per sender: a worker re-sends its last batch or two when this
+// learner says it misses them, so a repeat is told apart by its seq, not by order.
+constexpr std::size_t kRecentSeqs = 32;
+
+// Duplicate and gap detection per sender. A restarted worker is a new DDS writer (it takes the
+// (group, uav) over once the old one is seen dead) and starts its fragment_seq again at 0.
 struct SenderState {
-  dds_instance_handle_t writer = 0;
   std::int64_t last_seq = -1;
+  std::deque<std::uint32_t> recent;
+  bool Seen(std::uint32_t seq) const {
+    return std::find(recent.begin(), recent.end(), seq) != recent.end();
+  }
+  void Remember(std::uint32_t seq) {
+    recent.push_back(seq);
+    if (recent.size() > kRecentSeqs) recent.pop_front();
+  }
 };
+
+// Random per process start, never 0 (0 reads as "none" in a zeroed sample).
+std::uint64_t NewIncarnation() {
+  std::random_device rd;
+  std::uint64_t x = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  x ^= static_cast<std::uint64_t>(::getpid()) * 0x9e3779b97f4a7c15ull;
+  return x == 0 ? 1 : x;
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
 
 class DdsLearner {
  public:
@@ -42,28 +75,43 @@ class DdsLearner {
         params_(config::ToSimParams(cfg_)),
         core_(cfg_, o.threads),
         session_(cfg_.run().name(), o.domain),
+        other_status_reader_(session_.subscriber()),
         run_info_writer_(session_.publisher()),
         weights_writer_(session_.publisher()),
         status_writer_(session_.publisher()),
         trajectory_reader_(session_.subscriber()),
+        trajectory_live_(trajectory_reader_.handle()),
         expert_reader_(session_.subscriber()),
-        process_id_(transport::ProcessId("learner")) {}
+        expert_live_(expert_reader_.handle()),
+        process_id_(transport::ProcessId("learner")),
+        incarnation_(NewIncarnation()) {}
 
   int Run() {
     std::filesystem::create_directories(o_.out_dir);
-    if (!o_.resume_dir.empty()) {
-      core_.Restore(rl::ReadCheckpointFile(o_.resume_dir + "/latest.ckpt"));
-      Log("resumed at %lld episodes, version %lld", static_cast<long long>(core_.episodes()),
-          static_cast<long long>(core_.min_version()));
+    const std::string ckpt_path = o_.out_dir + "/latest.ckpt";
+    for (const std::string& tmp : rl::RemoveStaleCheckpointTemps(ckpt_path)) {
+      Log("removed %s, left by a learner killed while writing a checkpoint", tmp.c_str());
     }
+    if (!o_.resume_dir.empty()) {
+      const std::string from = o_.resume_dir + "/latest.ckpt";
+      core_.Restore(rl::ReadCheckpointFile(from));
+      resumed_version_ = core_.min_version();
+      Log("resumed from %s at %lld episodes, version %lld", from.c_str(),
+          static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()));
+    }
+    RefuseIfAnotherLearner();
     metrics_ = std::make_unique<rl::MetricsWriter>(
         o_.out_dir + "/metrics.csv", !o_.resume_dir.empty(), core_.algorithm().MetricNames());
     PublishRunInfo();
     for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
-    start_ = std::chrono::steady_clock::now();
+    Log("incarnation %016llx (%s)", static_cast<unsigned long long>(incarnation_),
+        process_id_.c_str());
+    start_ = last_progress_ = last_wait_report_ = std::chrono::steady_clock::now();
     start_episodes_ = core_.episodes();
     auto last_status = start_;
     const std::int64_t total = cfg_.run().episodes();
+    const double stall_s = cfg_.run().stall_timeout_s();
+    bool stalled = false;
     while (!g_stop && core_.episodes() < total) {
       trajectory_reader_.WaitForData(DDS_MSECS(20));
       TakeExpert();
@@ -72,11 +120,31 @@ class DdsLearner {
       const auto now = std::chrono::steady_clock::now();
       if (now - last_status > std::chrono::milliseconds(250)) {
         PublishStatus(false);
+        WarnAboutOtherLearners();
         last_status = now;
       }
+      const double idle = SecondsSince(last_progress_);
+      if (idle >= transport::kWaitReportS &&
+          SecondsSince(last_wait_report_) >= transport::kWaitReportS) {
+        Log("waiting %.0f s for %s", idle, WaitingFor().c_str());
+        last_wait_report_ = now;
+      }
+      if (stall_s > 0 && idle >= stall_s) {
+        stalled = true;
+        break;
+      }
     }
-    rl::WriteCheckpointFile(o_.out_dir + "/latest.ckpt", core_.ToCheckpoint());
-    WriteSummary(!g_stop);
+    rl::WriteCheckpointFile(ckpt_path, core_.ToCheckpoint());
+    WriteSummary(!g_stop && !stalled, stalled);
+    if (stalled) {
+      const std::string what = WaitingFor();
+      std::fprintf(stderr,
+                   "[learner] stalled: no update for %.0f s (run.stall_timeout_s) while waiting "
+                   "for %s; checkpoint %s written at version %lld; exiting %d\n",
+                   stall_s, what.c_str(), ckpt_path.c_str(),
+                   static_cast<long long>(core_.min_version()), transport::kExitStalled);
+      return transport::kExitStalled;
+    }
     if (g_stop) {
       Log("stopped by signal at %lld episodes, version %lld; checkpoint written",
           static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()));
@@ -113,20 +181,101 @@ class DdsLearner {
     }
   }
 
+  // Why the run is off the bit-reproducible path ("" while it is on it).
+  std::string NotReproducibleBecause() const {
+    if (!cfg_.run().sync()) return "async mode";
+    if (core_.fallback_slots() > 0) {
+      return std::to_string(core_.fallback_slots()) +
+             " slot(s) played on a fallback peer position (a UavState arrived late)";
+    }
+    return "";
+  }
+
+  // What the next update waits for, in words: the expert buffer, or (sync) the missing senders
+  // of the batch it needs.
+  std::string WaitingFor() const {
+    if (core_.NeedsExpert() && !core_.ExpertBufferFull()) {
+      const rl::ExpertFill fill = core_.expert_fill();
+      return "the expert buffer: " + std::to_string(fill.samples) + " / " +
+             std::to_string(fill.capacity) + " samples (from uavmec_expert)";
+    }
+    if (!cfg_.run().sync()) return "trajectories (async: any batch)";
+    const auto missing = core_.MissingSenders();
+    std::string s = "batch " + std::to_string(core_.NeededBatch()) + " from";
+    constexpr std::size_t kNamed = 6;
+    for (std::size_t i = 0; i < missing.size() && i < kNamed; ++i) {
+      s += (i ? ", group " : " group ") + std::to_string(missing[i].first) + " uav " +
+           std::to_string(missing[i].second);
+    }
+    if (missing.size() > kNamed) s += " and " + std::to_string(missing.size() - kNamed) + " more";
+    if (missing.empty()) s = "its update (every trajectory is in)";
+    return s;
+  }
+
+  // Listens for kOtherLearnerProbe before this learner speaks: a live learner of the same run
+  // (another incarnation, not finished) would have both take the workers; refuse, naming it.
+  void RefuseIfAnotherLearner() {
+    const auto until = std::chrono::steady_clock::now() + kOtherLearnerProbe;
+    while (std::chrono::steady_clock::now() < until && !g_stop) {
+      TakeOtherStatus();
+      if (!others_.empty()) {
+        const auto& [id, version] = *others_.begin();
+        throw ExitError(transport::kExitAnotherLearner,
+                        "another learner is running run '" + cfg_.run().name() + "': " + id +
+                            " at version " + std::to_string(version) +
+                            "; stop it first, or give this one another --run");
+      }
+      other_status_reader_.WaitForData(DDS_MSECS(50));
+    }
+  }
+
+  void TakeOtherStatus() {
+    other_status_reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
+      if (s.incarnation == incarnation_ || s.finished) return;
+      others_[std::string(s.process_id) + " (incarnation " + Hex(s.incarnation) + ")"] = s.version;
+    });
+  }
+
+  // A learner that started at the same moment (both probes came up empty) shows up here.
+  void WarnAboutOtherLearners() {
+    TakeOtherStatus();
+    for (const auto& [id, version] : others_) {
+      if (warned_others_.insert(id).second) {
+        std::fprintf(stderr,
+                     "[learner] WARNING: another learner speaks for run '%s': %s at version %lld; "
+                     "workers follow the first one they joined\n",
+                     cfg_.run().name().c_str(), id.c_str(), static_cast<long long>(version));
+      }
+    }
+  }
+
+  static std::string Hex(std::uint64_t x) {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
+    return buf;
+  }
+
   // What the run saw, for people and for the integration tests: versions, acceptance per sender,
-  // gaps and drops by cause.
-  void WriteSummary(bool finished) {
+  // gaps and drops by cause, whether it stayed reproducible.
+  void WriteSummary(bool finished, bool stalled = false) {
     eval::Json j;
     j.BeginObject().Key("finished").Bool(finished);
+    j.Key("stalled").Bool(stalled);
+    if (stalled) j.Key("waiting_for").Str(WaitingFor());
+    j.Key("incarnation").Str(Hex(incarnation_)).Key("resumed_version").Int(resumed_version_);
     j.Key("episodes").Int(core_.episodes()).Key("version").Int(core_.min_version());
     j.Key("updates").Int(core_.updates()).Key("accepted").Int(accepted_);
     j.Key("fragment_gaps").Int(gaps_).Key("expert_samples").Int(expert_received_);
+    const std::string why = NotReproducibleBecause();
+    j.Key("reproducible").Bool(why.empty()).Key("not_reproducible_because").Str(why);
+    j.Key("fallback_slots").Int(core_.fallback_slots());
     j.Key("drops").BeginObject();
     for (const auto& [cause, n] : core_.drops()) j.Key(cause.c_str()).Int(n);
     j.EndObject().Key("senders").BeginArray();
     for (const auto& [key, st] : senders_) {
       j.BeginObject().Key("group").Int(key.first).Key("uav").Int(key.second);
-      j.Key("last_seq").Int(st.last_seq).Key("accepted").Int(accepted_by_sender_[key]).EndObject();
+      j.Key("last_seq").Int(st.last_seq).Key("accepted").Int(accepted_by_sender_[key]);
+      j.Key("fallback_slots").Int(fallback_by_sender_[key]).EndObject();
     }
     j.EndArray().EndObject();
     const std::string path = o_.out_dir + "/learner_summary.json";
@@ -152,6 +301,12 @@ class DdsLearner {
     info->sync_mode = cfg_.run().sync();
     info->sync_lag = static_cast<std::uint32_t>(cfg_.run().sync_lag());
     info->actor_kind = static_cast<std::uint32_t>(rl::ActorKindOf(cfg_.run().algorithm()));
+    const rl::ActorWeights w = core_.Weights(0);
+    info->flight_params = static_cast<std::uint32_t>(w.flight.size());
+    info->alloc_params = static_cast<std::uint32_t>(w.alloc.size());
+    info->incarnation = incarnation_;
+    transport::CopyString(info->learner_id, sizeof info->learner_id, process_id_);
+    info->resumed_version = resumed_version_;
     const std::string text = config::ConfigToText(cfg_);
     if (text.size() >= sizeof info->config_text)
       throw std::runtime_error("config text exceeds the RunInfo bound");
@@ -166,6 +321,7 @@ class DdsLearner {
     std::memset(&sample, 0, sizeof sample);
     transport::WeightsScratch keep;
     transport::BindWeights(w, &keep, &sample);
+    sample.incarnation = incarnation_;
     weights_writer_.Write(sample);
   }
 
@@ -174,12 +330,15 @@ class DdsLearner {
     std::memset(&s, 0, sizeof s);
     transport::CopyString(s.process_id, sizeof s.process_id, process_id_);
     transport::CopyString(s.run_id, sizeof s.run_id, cfg_.run().name());
+    s.incarnation = incarnation_;
     s.version = static_cast<std::uint32_t>(core_.min_version());
     s.episodes = static_cast<std::uint32_t>(core_.episodes());
     s.env_steps = static_cast<std::uint64_t>(core_.env_steps());
     s.trajectories = static_cast<std::uint32_t>(accepted_);
     s.expert_full = core_.ExpertBufferFull();
-    s.expert_samples = static_cast<std::uint32_t>(expert_received_);
+    const rl::ExpertFill fill = core_.expert_fill();
+    s.expert_samples = static_cast<std::uint32_t>(fill.samples);
+    s.expert_capacity = static_cast<std::uint32_t>(fill.capacity);
     auto drops = [this](const char* cause) {
       const auto it = core_.drops().find(cause);
       return it == core_.drops().end() ? 0u : static_cast<std::uint32_t>(it->second);
@@ -190,8 +349,29 @@ class DdsLearner {
     s.dropped_range = drops("range") + drops("uav") + drops("group") + drops("run");
     s.dropped_non_finite = drops("non_finite");
     s.dropped_duplicate = drops("duplicate");
+    s.dropped_impostor = drops("impostor") + drops("expert_impostor");
+    std::uint32_t expert = 0;
+    for (const auto& [cause, n] : core_.drops()) {
+      if (cause.rfind("expert_", 0) == 0 && cause != "expert_impostor") {
+        expert += static_cast<std::uint32_t>(n);
+      }
+    }
+    s.dropped_expert = expert;
     s.fragment_gaps = static_cast<std::uint32_t>(gaps_);
+    s.fallback_slots = static_cast<std::uint32_t>(core_.fallback_slots());
+    s.reproducible = NotReproducibleBecause().empty();
     s.finished = finished;
+    // A learner that waits for the expert needs no particular batch yet.
+    const bool expert_first = core_.NeedsExpert() && !core_.ExpertBufferFull();
+    s.waiting_batch = expert_first ? -1 : core_.NeededBatch();
+    std::vector<std::uint32_t> missing;
+    if (!expert_first && !finished) {
+      for (const auto& [g, u] : core_.MissingSenders()) {
+        missing.push_back(static_cast<std::uint32_t>(g * core_.num_uavs() + u));
+      }
+    }
+    transport::BindSequence(&s.missing, missing, uavmec_kMaxSenders, "missing");
+    transport::CopyString(s.waiting_for, sizeof s.waiting_for, finished ? "" : WaitingFor());
     status_writer_.Write(s);
   }
 
@@ -203,8 +383,17 @@ class DdsLearner {
       if (!check.ok())
         return Drop(std::string("expert_") + transport::RejectCauseName(check.cause()), sender,
                     check.message());
+      if (expert_owner_.Check(s.uav, info.publication_handle, expert_live_) ==
+          Ownership::kImpostor) {
+        return Drop("expert_impostor", sender, "a second expert writer while the first is alive");
+      }
       const std::string cause = core_.AddExpertSamples(transport::ToExpertSamples(s));
-      if (cause.empty()) expert_received_ += s.count;
+      if (cause.empty()) {
+        expert_received_ += s.count;
+      } else if (logged_.insert(cause + "|" + sender).second) {
+        std::fprintf(stderr, "[learner] dropped %s sample from %s (logged once)\n", cause.c_str(),
+                     sender.c_str());
+      }
     });
   }
 
@@ -220,15 +409,30 @@ class DdsLearner {
       if (s.uav >= dims_.num_uavs || s.group >= static_cast<std::uint32_t>(cfg_.run().groups())) {
         return Drop("range", sender, "no such sender (uav or group out of range)");
       }
+      // One writer speaks for a (group, uav) while it is alive (transport/ownership.h).
+      const SenderKey key{s.group, s.uav};
+      switch (trajectory_owner_.Check(key, info.publication_handle, trajectory_live_)) {
+        case Ownership::kImpostor:
+          return Drop("impostor", sender,
+                      "a second writer for this (group, uav) while the first is alive");
+        case Ownership::kTakeover:
+          Log("a new writer took over %s (the previous one's liveliness was lost)", sender.c_str());
+          senders_[key] = SenderState{};
+          break;
+        case Ownership::kOwner:
+          break;
+      }
       // Sequence next, on every message of the sender, so a gap means a message that never
-      // arrived, not one that arrived malformed.
-      SenderState& st = senders_[{s.group, s.uav}];
-      if (st.writer != info.publication_handle) st = SenderState{info.publication_handle, -1};
-      if (static_cast<std::int64_t>(s.fragment_seq) <= st.last_seq) {
+      // arrived, not one that arrived malformed. A re-sent batch fills its gap.
+      SenderState& st = senders_[key];
+      if (st.Seen(s.fragment_seq)) {
         return Drop("duplicate", sender, "fragment_seq " + std::to_string(s.fragment_seq));
       }
-      if (st.last_seq >= 0) gaps_ += static_cast<std::int64_t>(s.fragment_seq) - st.last_seq - 1;
-      st.last_seq = s.fragment_seq;
+      const std::int64_t seq = s.fragment_seq;
+      if (st.last_seq >= 0 && seq > st.last_seq) gaps_ += seq - st.last_seq - 1;
+      if (seq < st.last_seq && gaps_ > 0) --gaps_;
+      st.last_seq = std::max(st.last_seq, seq);
+      st.Remember(s.fragment_seq);
       const transport::SampleCheck check = transport::CheckTrajectory(s, dims_);
       if (!check.ok()) {
         return Drop(transport::RejectCauseName(check.cause()), sender, check.message());
@@ -244,7 +448,8 @@ class DdsLearner {
         return;
       }
       ++accepted_;
-      ++accepted_by_sender_[{s.group, s.uav}];
+      ++accepted_by_sender_[key];
+      fallback_by_sender_[key] += s.fallback_slots;
       lag_sum_ += lag;
       ++lag_count_;
     });
@@ -253,6 +458,7 @@ class DdsLearner {
   void Update() {
     const auto stats = core_.UpdateReady();
     if (stats.empty()) return;
+    last_progress_ = std::chrono::steady_clock::now();
     for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
     const auto now = std::chrono::steady_clock::now();
     const rl::RoundMetrics m = rl::MakeRoundMetrics(
@@ -277,20 +483,31 @@ class DdsLearner {
   sim::SimParams params_;
   rl::LearnerCore core_;
   transport::RunSession session_;
+  // Created before this learner's own status writer, so it only ever hears others (and itself,
+  // told apart by incarnation).
+  transport::Reader<uavmec_LearnerStatus> other_status_reader_;
   transport::Writer<uavmec_RunInfo> run_info_writer_;
   transport::Writer<uavmec_PolicyWeights> weights_writer_;
   transport::Writer<uavmec_LearnerStatus> status_writer_;
   transport::Reader<uavmec_Trajectory> trajectory_reader_;
+  transport::LiveWriters trajectory_live_;  // right after its reader: see ownership.h
   transport::Reader<uavmec_ExpertSamples> expert_reader_;
+  transport::LiveWriters expert_live_;
+  transport::WriterOwnership<SenderKey> trajectory_owner_;
+  transport::WriterOwnership<std::uint32_t> expert_owner_;
   transport::RunDims dims_;
   std::unique_ptr<rl::MetricsWriter> metrics_;
   std::string process_id_;
-  std::map<std::pair<std::uint32_t, std::uint32_t>, SenderState> senders_;
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::int64_t> accepted_by_sender_;
+  const std::uint64_t incarnation_;
+  std::int64_t resumed_version_ = -1;
+  std::map<std::string, std::int64_t> others_;  // other live learners of this run: id -> version
+  std::set<std::string> warned_others_;
+  std::map<SenderKey, SenderState> senders_;
+  std::map<SenderKey, std::int64_t> accepted_by_sender_, fallback_by_sender_;
   std::set<std::string> logged_;
   std::int64_t gaps_ = 0, accepted_ = 0, expert_received_ = 0, lag_sum_ = 0, lag_count_ = 0;
   std::int64_t start_episodes_ = 0;
-  std::chrono::steady_clock::time_point start_, last_print_;
+  std::chrono::steady_clock::time_point start_, last_print_, last_progress_, last_wait_report_;
 };
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "learner/dds_learner.h"
 #include "learner/inprocess.h"
 #include "rl/checkpoint_io.h"
+#include "transport/run_member.h"
 
 namespace {
 
@@ -91,6 +92,9 @@ int Run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return Run(argc, argv);
+  } catch (const uavmec::transport::ExitError& e) {
+    std::fprintf(stderr, "uavmec_learner: %s\n", e.what());
+    return e.code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "uavmec_learner: error: %s\n", e.what());
     return 2;

@@ -24,12 +24,13 @@
 
 namespace uavmec::worker {
 
-using transport::CheckSameConfig;
 using transport::ExitError;
 using transport::kExitConfigMismatch;
-using transport::kExitLearnerGone;
 using transport::kExitOk;
+using transport::kExitStalled;
+using transport::kWaitReportS;
 using transport::LearnerWatch;
+using transport::Ownership;
 using transport::ThrowIfStopped;
 using transport::WaitForRunInfo;
 
@@ -42,6 +43,11 @@ constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
 // While a gather waits, this worker's state is sent again this often, so a peer that lost it
 // (e.g. it matched late) still gets it.
 constexpr int64_t kRepublishNs = 100'000'000;
+// While waiting, the status topic is refreshed this often.
+constexpr int64_t kStatusNs = 1'000'000'000;
+// A batch the learner says it misses is sent again once it had this long to arrive, and no more
+// often than this (the learner's status is best-effort and up to 250 ms old).
+constexpr int64_t kResendNs = 1'500'000'000;
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -50,6 +56,12 @@ int64_t NowNs() {
 }
 
 dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
+
+std::string Hex(uint64_t x) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
+  return buf;
+}
 
 }  // namespace
 
@@ -141,17 +153,24 @@ class Worker {
         replicas_(cfg.run().replicas()),
         seed_(cfg.run().seed()),
         peer_timeout_(Seconds(cfg.run().peer_timeout_s())),
+        stall_ns_(Seconds(transport::LearnerConfig(info).run().stall_timeout_s())),
         sub_(params_, layout_, o.uav, replicas_),
         actor_(params_.ObsDim(), params_.AllocDim(), cfg.network().hidden(), cfg.network().layers(),
                static_cast<rl::ActorKind>(info.actor_kind)),
         recorder_(o.uav, replicas_, params_.slots, params_.ObsDim(), params_.AllocDim()),
+        run_info_reader_(session.subscriber()),
         weights_reader_(session.subscriber()),
+        weights_live_(weights_reader_.handle()),
         state_reader_(session.subscriber()),
+        state_live_(state_reader_.handle()),
         state_writer_(session.publisher()),
         trajectory_writer_(session.publisher()),
         status_writer_(session.publisher()),
         watch_(session),
-        process_id_(transport::ProcessId("worker")) {
+        process_id_(transport::ProcessId("worker")),
+        incarnation_(info.incarnation) {
+    watch_.Follow(incarnation_);
+    learners_[incarnation_] = LearnerOf(info);
     const int n = params_.num_uavs;
     have_.assign(n, 0);
     all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);
@@ -216,7 +235,8 @@ class Worker {
         if (batches > 0) {
           const Wait w = WaitForVersion(std::max<int64_t>(0, played_batch_ + 1 - sync_lag_));
           if (w == Wait::kFinished) return kExitOk;
-          if (w == Wait::kReady) batch = std::max(played_batch_ + 1, version_);
+          // A new learner needs the batch of the version it resumed at, played with it.
+          batch = w == Wait::kReady ? std::max(played_batch_ + 1, version_) : version_;
         }
       } else if (batches > 0) {
         TakeNewestWeights();
@@ -233,7 +253,7 @@ class Worker {
       if (!sync_ && o_.uav != 0) first = LeaderEpisode(first);
       const auto start = std::chrono::steady_clock::now();
       const int64_t timeouts_before = timeouts_;
-      PlayBatch(first, v);
+      PlayBatch(first, v, batch);
       played_batch_ = batch;
       ++k;
       ++batches;
@@ -249,6 +269,22 @@ class Worker {
   }
 
  private:
+  // A learner incarnation whose RunInfo this worker accepted.
+  struct Learner {
+    std::string id;
+    int64_t resumed_version = -1;
+  };
+  static Learner LearnerOf(const uavmec_RunInfo& info) {
+    return Learner{std::string(info.learner_id), info.resumed_version};
+  }
+  // A published batch, kept until the learner has moved past it: sent again if it says it
+  // misses it (a cut longer than the DDS lease loses what was in flight).
+  struct Held {
+    int64_t batch = -1;
+    rl::Trajectory trajectory;
+    int64_t sent_ns = 0;
+  };
+
   struct Peer {
     sim::Point centre{};
     PendingStates pending;     // received, not yet used
@@ -264,27 +300,93 @@ class Worker {
     if (logged_.insert(key).second) spdlog::warn("{} (logged once)", message);
   }
 
-  // Takes every PolicyWeights sample of this uav that arrived into received_. Weights from a
-  // writer other than the one in use mean another learner took over (a resumed or restarted
-  // one): its versions replace the old learner's and new_learner_ is set.
+  // Takes the RunInfo of learners that appeared since: one that passes the checks (protocol,
+  // dimensions, this worker's config) is a learner this worker may follow once its own is gone.
+  void DrainRunInfo() {
+    run_info_reader_.Take([&](const uavmec_RunInfo& info, const dds_sample_info_t&) {
+      if (learners_.count(info.incarnation)) return;
+      std::string why;
+      if (info.protocol_version != uavmec_kProtocolVersion) {
+        why = "protocol version " + std::to_string(info.protocol_version);
+      } else if (const auto check = transport::CheckRunInfo(info); !check.ok()) {
+        why = check.message();
+      } else if (transport::RunDims::FromRunInfo(info).obs_dim != dims_.obs_dim ||
+                 info.num_uavs != dims_.num_uavs || info.actor_kind != dims_.actor_kind ||
+                 info.flight_params != dims_.flight_params ||
+                 info.alloc_params != dims_.alloc_params) {
+        why = "dimensions differ from this run's";
+      } else {
+        why = transport::ConfigMismatch(cfg_, info);
+      }
+      if (!why.empty()) {
+        LogOnce("runinfo " + Hex(info.incarnation), "ignoring the RunInfo of learner " +
+                                                        std::string(info.learner_id) + " (" +
+                                                        Hex(info.incarnation) + "): " + why);
+        return;
+      }
+      learners_[info.incarnation] = LearnerOf(info);
+    });
+  }
+
+  // Takes every PolicyWeights sample of this uav that arrived. Each is validated in full before
+  // anything held is touched. The followed learner's go into received_ (from its one weights
+  // writer: another writer claiming it is an impostor while that one is alive); another
+  // learner's newest is kept aside until the followed one is gone (SwitchLearnerIfGone).
   void DrainWeights() {
     weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
       if (w.uav != static_cast<uint32_t>(o_.uav)) return;
       const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
       if (!check.ok()) {
+        ++dropped_weights_;
         LogOnce(std::string("weights ") + RejectCauseName(check.cause()),
                 "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
         return;
       }
-      if (info.publication_handle != learner_writer_) {
-        new_learner_ = learner_writer_ != 0;
-        learner_writer_ = info.publication_handle;
-        received_.clear();
+      if (w.incarnation != incarnation_) {
+        auto& newest = candidates_[w.incarnation];
+        if (!newest || newest->version < static_cast<int64_t>(w.version)) {
+          newest = std::make_unique<rl::ActorWeights>(transport::ToWeights(w));
+        }
+        return;
+      }
+      if (weights_owner_.Check(w.incarnation, info.publication_handle, weights_live_) ==
+          Ownership::kImpostor) {
+        ++dropped_weights_;
+        LogOnce("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
+                                        " from a second writer claiming the learner " +
+                                        Hex(w.incarnation) + " while its own writer is alive");
+        return;
       }
       received_.insert_or_assign(static_cast<int64_t>(w.version), transport::ToWeights(w));
       // A sync worker needs the version after the one in use at most; the rest is history.
       while (received_.size() > 3) received_.erase(received_.begin());
     });
+  }
+
+  // The followed learner is gone (its status writer is not alive) and another accepted learner
+  // is alive and has published weights: follow that one from now on. True if it switched.
+  bool SwitchLearnerIfGone() {
+    DrainRunInfo();
+    watch_.Poll();
+    if (watch_.Alive(incarnation_)) return false;
+    for (auto it = candidates_.begin(); it != candidates_.end(); ++it) {
+      const auto learner = learners_.find(it->first);
+      if (learner == learners_.end() || !watch_.Alive(it->first)) continue;
+      Log("learner {} ({}) is gone; following learner {} ({}, {})", learners_[incarnation_].id,
+          Hex(incarnation_), learner->second.id, Hex(it->first),
+          learner->second.resumed_version >= 0 ? "resumed from its checkpoint at version " +
+                                                     std::to_string(learner->second.resumed_version)
+                                               : std::string("a fresh run"));
+      incarnation_ = it->first;
+      watch_.Follow(incarnation_);
+      received_.clear();
+      const int64_t v = it->second->version;
+      received_.emplace(v, std::move(*it->second));
+      candidates_.erase(it);
+      held_.clear();  // the new learner's batches are its own to ask for
+      return true;
+    }
+    return false;
   }
 
   // Imports received_'s weights of `version` (if not those in use, unless `force`: a new
@@ -314,31 +416,59 @@ class Worker {
   }
 
   void WaitForFirstWeights() {
-    watch_.Rearm();
+    const int64_t since = NowNs();
     for (;;) {
       DrainWeights();
-      new_learner_ = false;  // the first learner seen is not a new one
+      SwitchLearnerIfGone();
       if (ImportNewest()) break;
       ThrowIfStopped();
-      watch_.Poll();
-      if (watch_.SilentFor() > o_.learner_timeout_s) {
-        throw ExitError(kExitLearnerGone,
-                        "no PolicyWeights for uav " + std::to_string(o_.uav) +
-                            " and no learner heard for " +
-                            std::to_string(static_cast<int>(o_.learner_timeout_s)) + " s");
-      }
+      ReportWait(since, "the first weights of learner " + Hex(incarnation_));
       weights_reader_.WaitForData(kWaitSlice);
     }
     Log("weights version {} imported", version_);
   }
 
+  // While a wait lasts: the status topic every second, a log line every kWaitReportS, and the
+  // stall policy (run.stall_timeout_s: 0 waits on).
+  void ReportWait(int64_t since, const std::string& what) {
+    const int64_t now = NowNs();
+    waiting_for_ = what;
+    if (now >= next_status_ns_) {
+      PublishStatus();
+      next_status_ns_ = now + kStatusNs;
+    }
+    const double waited = (now - since) * 1e-9;
+    if (waited >= kWaitReportS && now >= next_wait_log_ns_) {
+      spdlog::info("waiting {:.0f} s for {} (learner last heard {:.0f} s ago)", waited, what,
+                   watch_.SilentFor());
+      next_wait_log_ns_ = now + Seconds(kWaitReportS);
+    }
+    if (stall_ns_ > 0 && now - since >= stall_ns_) {
+      throw ExitError(kExitStalled, "stalled: waited " + std::to_string(static_cast<int>(waited)) +
+                                        " s (run.stall_timeout_s) for " + what);
+    }
+  }
+
+  // Sends again each held batch that the learner says it misses (sync mode).
+  void ResendMissing() {
+    const int64_t now = NowNs();
+    for (Held& h : held_) {
+      if (h.batch != watch_.waiting_batch() || now - h.sent_ns < kResendNs ||
+          !watch_.Missing(o_.group, o_.uav, dims_.num_uavs)) {
+        continue;
+      }
+      Log("the learner misses batch {} of group {} uav {}: sending it again (fragment {})", h.batch,
+          o_.group, o_.uav, h.trajectory.fragment_seq);
+      Send(h.trajectory);
+      h.sent_ns = now;
+    }
+  }
+
   // Async mode: the newest weights, whenever they are newer (or from a new learner).
   void TakeNewestWeights() {
     DrainWeights();
-    if (!received_.empty() && (new_learner_ || received_.rbegin()->first > version_)) {
-      ImportNewest();
-    }
-    new_learner_ = false;
+    const bool switched = SwitchLearnerIfGone();
+    if (!received_.empty() && (switched || received_.rbegin()->first > version_)) ImportNewest();
   }
 
   // Sync mode: blocks until the weights of version `version` (or the first one above it) are
@@ -350,30 +480,28 @@ class Worker {
   // the batch that learner needs next.
   enum class Wait { kReady, kNewLearner, kFinished };
   Wait WaitForVersion(int64_t version) {
+    const int64_t since = NowNs();
     watch_.Rearm();
     for (;;) {
       DrainWeights();
-      if (new_learner_) {
-        new_learner_ = false;
-        if (ImportNewest()) {
-          Log("a new learner took over at version {}", version_);
-          return Wait::kNewLearner;
-        }
+      if (SwitchLearnerIfGone() && ImportNewest()) {
+        Log("a new learner took over at version {}", version_);
+        return Wait::kNewLearner;
       }
       const auto it = received_.lower_bound(version);
-      if (it != received_.end() && Import(it->first)) return Wait::kReady;
+      if (it != received_.end() && Import(it->first)) {
+        waiting_for_.clear();
+        return Wait::kReady;
+      }
       ThrowIfStopped();
-      watch_.Poll();
       if (watch_.finished()) {
         Log("the learner finished; exiting");
         return Wait::kFinished;
       }
-      if (watch_.SilentFor() > o_.learner_timeout_s) {
-        throw ExitError(kExitLearnerGone,
-                        "the learner is gone: no LearnerStatus for " +
-                            std::to_string(static_cast<int>(o_.learner_timeout_s)) +
-                            " s while waiting for weights version " + std::to_string(version));
-      }
+      ResendMissing();
+      // The learner may be quiet (busy, cut off, restarting): waiting is the policy, not exiting.
+      ReportWait(since,
+                 "weights version " + std::to_string(version) + " of learner " + Hex(incarnation_));
       weights_reader_.WaitForData(kWaitSlice);
     }
   }
@@ -406,14 +534,23 @@ class Worker {
 
   // Moves every received UavState of this world's other workers into their `pending`.
   void DrainStates() {
-    state_reader_.Take([this](const uavmec_UavState& s, const dds_sample_info_t&) {
+    state_reader_.Take([this](const uavmec_UavState& s, const dds_sample_info_t& info) {
       if (s.group != static_cast<uint32_t>(o_.group) || s.uav == static_cast<uint32_t>(o_.uav)) {
         return;
       }
-      const transport::SampleCheck check = transport::CheckUavState(s, dims_);
+      const sim::Bounds b =
+          sim::SubAreaBounds(params_, static_cast<int>(std::min(s.uav, dims_.num_uavs - 1)));
+      const transport::SampleCheck check =
+          transport::CheckUavState(s, dims_, transport::Box{b.x0, b.x1, b.y0, b.y1});
       if (!check.ok()) {
         LogOnce("state " + std::to_string(s.uav) + RejectCauseName(check.cause()),
                 "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
+        return;
+      }
+      if (state_owner_.Check(s.uav, info.publication_handle, state_live_) == Ownership::kImpostor) {
+        LogOnce("state impostor " + std::to_string(s.uav),
+                "dropped UavState for uav " + std::to_string(s.uav) +
+                    " from a second writer while the first is alive");
         return;
       }
       const SlotKey key{s.episode, s.slot};
@@ -496,6 +633,7 @@ class Worker {
       state_reader_.WaitForData(
           std::max<dds_duration_t>(0, std::min<dds_duration_t>(kWaitSlice, deadline - NowNs())));
     }
+    ++recorder_.trajectory().fallback_slots;
     for (int u = 0; u < n; ++u) {
       if (have[u]) continue;
       ++timeouts_;
@@ -516,7 +654,7 @@ class Worker {
     }
   }
 
-  void PlayBatch(int64_t first, int64_t version) {
+  void PlayBatch(int64_t first, int64_t version, int64_t batch) {
     for (int r = 0; r < replicas_; ++r) episode_ids_[r] = first + r;
     episode_ = static_cast<uint32_t>(first);
     needed_slot_ = 0;
@@ -540,29 +678,41 @@ class Worker {
     recorder_.Finish(sub_);
     played_.push_back(episode_);
     if (played_.size() > 8) played_.pop_front();
-    PublishTrajectory();
+    PublishTrajectory(batch);
+    ++batches_played_;
     PublishStatus();
   }
 
-  void PublishTrajectory() {
+  // Publishes the batch just played and holds a copy until the learner has moved past it.
+  void PublishTrajectory(int64_t batch) {
+    rl::Trajectory& t = recorder_.trajectory();
+    if (sync_) {
+      while (!held_.empty() && held_.front().batch <= batch - 1 - sync_lag_) held_.pop_front();
+      held_.push_back(Held{batch, t, NowNs()});
+    }
+    Send(t);
+    ++fragment_seq_;
+  }
+
+  void Send(const rl::Trajectory& t) {
     uavmec_Trajectory s;
     transport::TrajectoryScratch keep;
-    transport::BindTrajectory(recorder_.trajectory(), o_.run, &keep, &s);
+    transport::BindTrajectory(t, o_.run, &keep, &s);
     // Back-pressure past kMaxBlockingTime (the learner's reader is full) fails a write. In sync
-    // mode the learner cannot move on without this batch, so it is retried for as long as the
-    // learner is alive; in async mode it is given up and the learner counts a fragment_seq gap.
+    // mode the learner cannot move on without this batch, so it is retried (saying so); in async
+    // mode it is given up and the learner counts a fragment_seq gap.
+    const int64_t since = NowNs();
     while (!trajectory_writer_.TryWrite(s)) {
       ThrowIfStopped();
       watch_.Poll();
-      if (!sync_ || watch_.finished() || watch_.SilentFor() > o_.learner_timeout_s) {
-        spdlog::warn("Trajectory {} not sent: the learner did not keep up", fragment_seq_);
+      if (!sync_ || watch_.finished()) {
+        spdlog::warn("Trajectory {} not sent: the learner did not keep up", t.fragment_seq);
         break;
       }
-      LogOnce("trajectory back-pressure",
-              "Trajectory " + std::to_string(fragment_seq_) +
-                  " held back by the learner's back-pressure; retrying");
+      ReportWait(since, "the learner to take Trajectory " + std::to_string(t.fragment_seq) +
+                            " (back-pressure)");
     }
-    ++fragment_seq_;
+    waiting_for_.clear();
   }
 
   void PublishStatus() {
@@ -575,6 +725,9 @@ class Worker {
     s.episode = episode_;
     s.version = static_cast<uint32_t>(version_);
     s.timeouts = static_cast<uint32_t>(timeouts_);
+    s.batches = static_cast<uint32_t>(batches_played_);
+    s.incarnation = incarnation_;
+    transport::CopyString(s.waiting_for, sizeof s.waiting_for, waiting_for_);
     status_writer_.Write(s);
   }
 
@@ -589,12 +742,18 @@ class Worker {
   const int replicas_;
   const uint64_t seed_;
   const dds_duration_t peer_timeout_;
+  const int64_t stall_ns_;  // run.stall_timeout_s of the learner's config; 0: wait on
 
   sim::SubAreaBatch sub_;
   rl::Actor actor_;
   rl::TrajectoryRecorder recorder_;
+  transport::Reader<uavmec_RunInfo> run_info_reader_;
   transport::Reader<uavmec_PolicyWeights> weights_reader_;
+  transport::LiveWriters weights_live_;  // right after its reader: see ownership.h
   transport::Reader<uavmec_UavState> state_reader_;
+  transport::LiveWriters state_live_;
+  transport::WriterOwnership<uint64_t> weights_owner_;  // by learner incarnation
+  transport::WriterOwnership<uint32_t> state_owner_;    // by peer uav
   transport::Writer<uavmec_UavState> state_writer_;
   transport::Writer<uavmec_Trajectory> trajectory_writer_;
   transport::Writer<uavmec_WorkerStatus> status_writer_;
@@ -605,10 +764,17 @@ class Worker {
   bool have_weights_ = false;
   int64_t played_batch_ = -1;
   std::vector<char> have_;  // Gather's "heard from peer u this slot"
-  // The current learner's weights for this uav by version (the newest few), and its writer.
+  // The followed learner incarnation, the learners whose RunInfo passed, and the newest weights
+  // of the others (candidates to follow once the followed one is gone).
+  uint64_t incarnation_;
+  std::map<uint64_t, Learner> learners_;
+  std::map<uint64_t, std::unique_ptr<rl::ActorWeights>> candidates_;
+  // The followed learner's weights for this uav by version (the newest few).
   std::map<int64_t, rl::ActorWeights> received_;
-  dds_instance_handle_t learner_writer_ = 0;
-  bool new_learner_ = false;  // weights from another writer arrived since the last wait
+  std::deque<Held> held_;
+  int64_t batches_played_ = 0, dropped_weights_ = 0;
+  std::string waiting_for_;
+  int64_t next_status_ns_ = 0, next_wait_log_ns_ = 0;
   uint64_t fragment_seq_ = 0;
   int64_t timeouts_ = 0;
   uint32_t episode_ = 0;
@@ -634,13 +800,20 @@ int RunWorker(const WorkerOptions& o) {
   transport::RunSession session(o.run, o.domain);
   spdlog::info("uavmec_worker: uav {} group {} replicas {} run '{}' domain {}", o.uav, o.group,
                cfg.run().replicas(), o.run, o.domain);
-  const auto info = WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s);
   // Groups and the sync mode are the learner's to choose (its --groups / --async / --sync-lag):
   // take them from RunInfo rather than fail on a config file that does not repeat them.
-  cfg.mutable_run()->set_groups(static_cast<int>(info->groups));
-  cfg.mutable_run()->set_sync(info->sync_mode);
-  cfg.mutable_run()->set_sync_lag(static_cast<int>(info->sync_lag));
-  CheckSameConfig(cfg, *info);
+  auto with_learners_choices = [cfg](const uavmec_RunInfo& info) {
+    config::RunConfig c = cfg;
+    c.mutable_run()->set_groups(static_cast<int>(info.groups));
+    c.mutable_run()->set_sync(info.sync_mode);
+    c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
+    return c;
+  };
+  const auto info =
+      WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s, [&](const uavmec_RunInfo& i) {
+        return transport::ConfigMismatch(with_learners_choices(i), i);
+      });
+  cfg = with_learners_choices(*info);
   if (o.uav < 0 || static_cast<uint32_t>(o.uav) >= info->num_uavs) {
     throw ExitError(kExitConfigMismatch, "--uav " + std::to_string(o.uav) + " is not below the " +
                                              std::to_string(info->num_uavs) + " UAVs of the run");

@@ -1,6 +1,6 @@
 // uavmec_worker: the rollout worker of one UAV of one world (group), fed with weights by the
 // learner over DDS. Exit codes: 0 done (learner finished, --max-batches, or a signal), 2 error,
-// 3 config mismatch with the learner, 4 learner gone.
+// 3 config mismatch with the learner, 4 no learner at the start, 5 stalled (run.stall_timeout_s).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
@@ -31,7 +31,8 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(0, 1000000000))
       ->capture_default_str();
   app.add_option("--learner-timeout", o.learner_timeout_s,
-                 "Seconds without the learner (RunInfo, weights, status) before exiting with 4")
+                 "Seconds to wait for the run's RunInfo at the start before exiting with 4 (once "
+                 "joined, a quiet learner is waited for: see run.stall_timeout_s)")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
   app.add_flag("--quiet", o.quiet, "No per-batch lines");

@@ -190,6 +190,10 @@ void ValidateConfig(const RunConfig& c) {
                            "drop every batch as stale)",
                            c.run().sync_lag()));
   }
+  // The status topics list missing senders in a bounded sequence (kMaxSenders in the IDL).
+  if (c.run().groups() > 64) {
+    throw ConfigError(Fail("run.groups", "must be <= 64", c.run().groups()));
+  }
   // log D is clipped below at reward_clip, -log(1 - D) above at -reward_clip: negative either way.
   if (c.gail().reward_clip() >= 0) {
     throw ConfigError(Fail("gail.reward_clip", "must be < 0", c.gail().reward_clip()));
@@ -254,6 +258,7 @@ RunConfig RolloutPart(const RunConfig& c) {
   r.mutable_run()->clear_episodes();
   r.mutable_run()->clear_name();
   r.mutable_run()->clear_checkpoint_every_updates();
+  r.mutable_run()->clear_stall_timeout_s();
   return r;
 }
 

@@ -72,6 +72,11 @@ struct Round {
   TrainingProgress progress;
 };
 
+// Expert pairs held over all agents, and the buffers' total capacity (0 / 0 without an expert).
+struct ExpertFill {
+  std::int64_t samples = 0, capacity = 0;
+};
+
 // Runs task(0) ... task(count - 1), possibly in parallel, and returns when all are done. Tasks
 // must not depend on each other or on which thread runs them.
 using ParallelFor = std::function<void(int count, const std::function<void(int)>& task)>;
@@ -90,7 +95,11 @@ class Algorithm {
   // start learning, and taking a set (dimensions already checked by the core).
   virtual bool needs_expert() const { return false; }
   virtual bool expert_ready() const { return true; }
-  virtual void AddExpertSamples(int /*agent*/, const ExpertSamples& /*samples*/) {}
+  // Returns how many of the samples did not fit (the buffer keeps the first it was given).
+  virtual int AddExpertSamples(int /*agent*/, const ExpertSamples& samples) {
+    return samples.count;
+  }
+  virtual ExpertFill expert_fill() const { return {}; }
 
   // One update of every agent in round.batches; returns one UpdateStats per batch, in order.
   virtual std::vector<UpdateStats> Update(const Round& round, const ParallelFor& parallel) = 0;

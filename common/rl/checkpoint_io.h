@@ -7,6 +7,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "checkpoint.pb.h"
 
@@ -22,5 +23,9 @@ void WriteCheckpointFile(const std::string& path, const checkpoint::Checkpoint& 
 // Throws CheckpointError naming the path and what is wrong (missing, truncated, corrupted, not a
 // checkpoint, invalid config inside).
 checkpoint::Checkpoint ReadCheckpointFile(const std::string& path);
+
+// Removes the temp files ("<path>.tmp.<pid>") that writers of `path` killed mid-write left, those
+// of a process that is no longer running; returns the names removed. A live writer's is kept.
+std::vector<std::string> RemoveStaleCheckpointTemps(const std::string& path);
 
 }  // namespace uavmec::rl

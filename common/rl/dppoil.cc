@@ -19,8 +19,33 @@ bool Dppoil::expert_ready() const {
   return std::all_of(expert_.begin(), expert_.end(), [](const auto& b) { return b->full(); });
 }
 
-void Dppoil::AddExpertSamples(int agent, const ExpertSamples& samples) {
-  expert_.at(agent)->Add(samples);
+int Dppoil::AddExpertSamples(int agent, const ExpertSamples& samples) {
+  return expert_.at(agent)->Add(samples);
+}
+
+ExpertFill Dppoil::expert_fill() const {
+  ExpertFill fill;
+  for (const auto& b : expert_) {
+    fill.samples += b->size();
+    fill.capacity += b->capacity();
+  }
+  return fill;
+}
+
+void Dppoil::Save(checkpoint::Checkpoint* ckpt) const {
+  Ppo::Save(ckpt);
+  for (int a = 0; a < static_cast<int>(expert_.size()); ++a) {
+    expert_[a]->Save(ckpt->mutable_agents(a)->mutable_expert());
+  }
+}
+
+void Dppoil::Restore(const checkpoint::Checkpoint& ckpt) {
+  Ppo::Restore(ckpt);
+  for (int a = 0; a < static_cast<int>(expert_.size()); ++a) {
+    if (ckpt.agents(a).has_expert()) {
+      expert_[a]->Restore(ckpt.agents(a).expert(), "agent " + std::to_string(a));
+    }
+  }
 }
 
 std::vector<std::string> Dppoil::MetricNames() const {

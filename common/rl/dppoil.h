@@ -5,7 +5,8 @@
 // Reading map: Ppo::Update runs each agent's PPO steps; between assembling the batch and scaling
 // the rewards it calls ShapeRewards, which trains the agent's discriminator on the batch against
 // its expert buffer and adds alpha r_I. The discriminator is checkpointed after the agent's PPO
-// networks; the expert buffer is not (the expert generator refills it).
+// networks, the expert buffer in the agent's `expert` (a resumed learner needs no expert
+// generator; a checkpoint without one, from an older build, is refilled by it).
 #pragma once
 
 #include <memory>
@@ -23,7 +24,10 @@ class Dppoil : public Ppo {
 
   bool needs_expert() const override { return true; }
   bool expert_ready() const override;
-  void AddExpertSamples(int agent, const ExpertSamples& samples) override;
+  int AddExpertSamples(int agent, const ExpertSamples& samples) override;
+  ExpertFill expert_fill() const override;
+  void Save(checkpoint::Checkpoint* ckpt) const override;
+  void Restore(const checkpoint::Checkpoint& ckpt) override;
   std::vector<std::string> MetricNames() const override;
 
   // The intrinsic-reward scale after `episodes` world episodes of `total`.

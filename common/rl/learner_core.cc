@@ -73,8 +73,28 @@ std::string LearnerCore::AddTrajectory(Trajectory t) {
     ++drops_[cause];
     return cause;
   }
+  fallback_slots_ += t.fallback_slots;
   pending_[layout_.AgentOf(t.uav)].push_back(std::move(t));
   return "";
+}
+
+std::int64_t LearnerCore::NeededBatch() const { return config_.run().sync() ? min_version() : -1; }
+
+std::vector<std::pair<int, int>> LearnerCore::MissingSenders() const {
+  std::vector<std::pair<int, int>> missing;
+  const std::int64_t batch = NeededBatch();
+  if (batch < 0) return missing;
+  for (int g = 0; g < layout_.groups; ++g) {
+    for (int u = 0; u < layout_.num_uavs; ++u) {
+      const auto& p = pending_[layout_.AgentOf(u)];
+      const bool have = std::any_of(p.begin(), p.end(), [&](const Trajectory& t) {
+        return t.group == g && t.uav == u &&
+               BatchIndex(t.first_episode, layout_.groups, layout_.replicas) == batch;
+      });
+      if (!have) missing.emplace_back(g, u);
+    }
+  }
+  return missing;
 }
 
 std::string LearnerCore::AddExpertSamples(const ExpertSamples& s) {
@@ -89,7 +109,10 @@ std::string LearnerCore::AddExpertSamples(const ExpertSamples& s) {
     ++drops_["expert_dims"];
     return "expert_dims";
   }
-  algorithm_->AddExpertSamples(layout_.AgentOf(s.uav), s);
+  if (s.count > 0 && algorithm_->AddExpertSamples(layout_.AgentOf(s.uav), s) == s.count) {
+    ++drops_["expert_overflow"];
+    return "expert_overflow";
+  }
   return "";
 }
 
@@ -265,6 +288,7 @@ checkpoint::Checkpoint LearnerCore::ToCheckpoint() const {
   k->set_env_steps(env_steps_);
   k->set_updates(updates_);
   for (const auto& [cause, n] : drops_) (*k->mutable_drops())[cause] = n;
+  k->set_fallback_slots(fallback_slots_);
   return c;
 }
 
@@ -298,6 +322,7 @@ void LearnerCore::Restore(const checkpoint::Checkpoint& c) {
   updates_ = c.counters().updates();
   drops_.clear();
   for (const auto& [cause, n] : c.counters().drops()) drops_[cause] = n;
+  fallback_slots_ = c.counters().fallback_slots();
   for (auto& p : pending_) p.clear();
 }
 

@@ -50,10 +50,21 @@ class LearnerCore {
   // ("dims", "uav", "group", "stale", "future", "duplicate"), counted in drops(). Dimensions are
   // checked here too, so a caller that forgot to validate cannot corrupt a batch.
   std::string AddTrajectory(Trajectory trajectory);
-  // Adds expert pairs to the agent of s.uav; returns a drop cause or "".
+  // Adds expert pairs to the agent of s.uav; returns a drop cause or "". A set that does not fit
+  // in a full buffer is dropped as "expert_overflow"; part of one that fits is kept.
   std::string AddExpertSamples(const ExpertSamples& s);
   bool NeedsExpert() const { return algorithm_->needs_expert(); }
   bool ExpertBufferFull() const { return algorithm_->expert_ready(); }
+  ExpertFill expert_fill() const { return algorithm_->expert_fill(); }
+
+  // Sync mode: the batch index the next round needs (every agent's version, which move
+  // together) and the senders, as (group, uav), whose trajectory of it is not pending; async
+  // mode: -1 and none (any batch will do).
+  std::int64_t NeededBatch() const;
+  std::vector<std::pair<int, int>> MissingSenders() const;
+  // Slots of accepted trajectories that were played on a fallback peer position, over the run
+  // (checkpointed): while 0, a sync run is on the bit-reproducible path.
+  std::int64_t fallback_slots() const { return fallback_slots_; }
 
   // Runs the update of every agent whose batch is complete (all at once in sync mode or for an
   // algorithm that joins worlds). Returns the stats of those updated, in agent order (empty when
@@ -96,6 +107,7 @@ class LearnerCore {
   // World episodes are UAV-episodes / N, counted in UAV-episodes so that agents updating in
   // different calls (async) never lose a fraction.
   std::int64_t uav_episodes_ = 0, episodes_ = 0, env_steps_ = 0, updates_ = 0;
+  std::int64_t fallback_slots_ = 0;
   std::map<std::string, std::int64_t> drops_;
   std::vector<double> last_episode_means_;
   Rng rng_;

@@ -38,6 +38,7 @@ RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateS
   m.episode_means = core.last_episode_means();
   m.mean_stats = AverageStats(stats);
   for (const auto& [cause, n] : core.drops()) m.drops += n;
+  m.fallback_slots = core.fallback_slots();
   return m;
 }
 
@@ -51,7 +52,7 @@ MetricsWriter::MetricsWriter(const std::string& path, bool append,
   if (!append || !exists) {
     std::fputs(kRunColumns, file_);
     for (const auto& c : algorithm_columns_) std::fprintf(file_, ",%s", c.c_str());
-    std::fputs(",drops\n", file_);
+    std::fputs(",drops,fallback_slots\n", file_);
   }
   std::fflush(file_);
 }
@@ -69,7 +70,8 @@ void MetricsWriter::Write(const RoundMetrics& m) {
   for (const auto& c : algorithm_columns_) {
     std::fprintf(file_, ",%.6g", m.mean_stats.Has(c) ? m.mean_stats.Get(c) : 0.0);
   }
-  std::fprintf(file_, ",%lld\n", static_cast<long long>(m.drops));
+  std::fprintf(file_, ",%lld,%lld\n", static_cast<long long>(m.drops),
+               static_cast<long long>(m.fallback_slots));
   std::fflush(file_);
 }
 

@@ -17,6 +17,9 @@ struct RoundMetrics {
   std::vector<double> episode_means;  // kNumEpisodeFields, per world episode
   UpdateStats mean_stats;             // averaged over the agents updated this round
   std::int64_t drops = 0;
+  // Slots played on a fallback peer position so far (LearnerCore::fallback_slots): a sync run
+  // is on the bit-reproducible path while this column is 0.
+  std::int64_t fallback_slots = 0;
 };
 
 // Averages the per-agent stats of one round, figure by figure; samples are summed.

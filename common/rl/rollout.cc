@@ -38,6 +38,7 @@ void TrajectoryRecorder::Begin(int group, std::int64_t first_episode, std::int64
   t_.first_episode = first_episode;
   t_.policy_version = policy_version;
   t_.fragment_seq = fragment_seq;
+  t_.fallback_slots = 0;
   t_.Resize();  // a moved-from trajectory gets its storage back
 }
 

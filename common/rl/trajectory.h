@@ -117,6 +117,9 @@ struct Trajectory : StepDims {
   std::int64_t first_episode = 0;
   std::int64_t policy_version = 0;  // the behaviour policy's version
   std::uint64_t fragment_seq = 0;   // per (group, uav) sender, +1 per message; gaps are counted
+  // Slots at which a peer's position was a fallback (its state did not arrive in time): a batch
+  // with any is not what the same seed plays in one process.
+  int fallback_slots = 0;
 #define UAVMEC_DECLARE_STEP_FIELD(name, wire, type, width, rule) std::vector<type> name;
   UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_DECLARE_STEP_FIELD)
 #undef UAVMEC_DECLARE_STEP_FIELD

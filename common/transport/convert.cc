@@ -100,6 +100,7 @@ void BindTrajectory(const rl::Trajectory& t, const std::string& run_id, Trajecto
   out->episode = ToU32(t.first_episode, "episode");
   out->policy_version = ToU32(t.policy_version, "policy_version");
   out->fragment_seq = ToU32(t.fragment_seq, "fragment_seq");
+  out->fallback_slots = static_cast<uint32_t>(t.fallback_slots);
   out->obs_dim = ToU32(t.obs_dim, "obs_dim");
   out->steps = ToU32(t.agent_steps(), "steps");
   out->flight_dim = ToU32(t.flight_dim, "flight_dim");
@@ -138,6 +139,7 @@ rl::Trajectory ToTrajectory(const uavmec_Trajectory& s, int slots) {
   t.first_episode = s.episode;
   t.policy_version = s.policy_version;
   t.fragment_seq = s.fragment_seq;
+  t.fallback_slots = static_cast<int>(std::min<uint32_t>(s.fallback_slots, s.steps));
 #define UAVMEC_COPY_STEP_FIELD(name, wire, type, width, rule) CopyOut(s.wire, &t.name);
   UAVMEC_TRAJECTORY_STEP_FIELDS(UAVMEC_COPY_STEP_FIELD)
 #undef UAVMEC_COPY_STEP_FIELD

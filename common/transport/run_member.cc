@@ -7,8 +7,10 @@
 #include <chrono>
 #include <csignal>
 #include <cstring>
+#include <set>
 
 #include "config/config.h"
+#include "transport/sequence.h"
 #include "transport/validate.h"
 
 namespace uavmec::transport {
@@ -20,6 +22,7 @@ void OnSignal(int) { g_stop = 1; }
 
 // Waits are sliced so that a signal ends them within this long.
 constexpr dds_duration_t kWaitSlice = DDS_MSECS(50);
+constexpr int64_t kRefusalGraceNs = 2'000'000'000;
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -102,20 +105,49 @@ std::string ConfigDifference(const config::RunConfig& mine, const config::RunCon
 }
 
 std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
-                                               int domain, double timeout_s) {
+                                               int domain, double timeout_s,
+                                               const RunInfoFilter& filter) {
   Reader<uavmec_RunInfo> reader(session.subscriber());
   auto info = std::make_unique<uavmec_RunInfo>();
   bool got = false;
+  std::string refusal;
+  int64_t refused_ns = 0;
+  std::set<std::string> logged;
   const int64_t deadline = NowNs() + Seconds(timeout_s);
   while (!got) {
     ThrowIfStopped();
     // RunInfo has no sequences (its strings are inline arrays), so a plain copy owns everything.
     reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
-      std::memcpy(info.get(), &s, sizeof s);
-      got = true;
+      if (got) return;
+      std::string why;
+      if (s.protocol_version != uavmec_kProtocolVersion) {
+        why = "a learner speaks protocol version " + std::to_string(s.protocol_version) +
+              ", this build " + std::to_string(uavmec_kProtocolVersion) +
+              ": rebuild from the same IDL";
+      } else if (const SampleCheck check = CheckRunInfo(s); !check.ok()) {
+        why = "a RunInfo is invalid: " + check.message();
+      } else if (filter) {
+        why = filter(s);
+      }
+      if (why.empty()) {
+        std::memcpy(info.get(), &s, sizeof s);
+        got = true;
+        return;
+      }
+      refusal = why;
+      refused_ns = NowNs();
+      if (logged.insert(why).second) {
+        spdlog::warn("passing over a RunInfo from {}: {}", std::string(s.learner_id), why);
+      }
     });
     if (got) break;
+    // The real learner's RunInfo comes with the same discovery as a stranger's: a refusal that
+    // nothing better followed within the grace is the answer.
+    if (!refusal.empty() && NowNs() - refused_ns >= kRefusalGraceNs) {
+      throw ExitError(kExitConfigMismatch, refusal);
+    }
     if (NowNs() >= deadline) {
+      if (!refusal.empty()) throw ExitError(kExitConfigMismatch, refusal);
       throw ExitError(kExitLearnerGone,
                       "no RunInfo for run '" + run + "' on domain " + std::to_string(domain) +
                           " within " + std::to_string(static_cast<int>(timeout_s)) +
@@ -124,49 +156,71 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
     }
     reader.WaitForData(kWaitSlice);
   }
-  if (info->protocol_version != uavmec_kProtocolVersion) {
-    throw ExitError(kExitConfigMismatch,
-                    "the learner speaks protocol version " +
-                        std::to_string(info->protocol_version) + ", this build " +
-                        std::to_string(uavmec_kProtocolVersion) + ": rebuild from the same IDL");
-  }
-  const SampleCheck check = CheckRunInfo(*info);
-  if (!check.ok()) {
-    throw ExitError(kExitConfigMismatch, "the learner's RunInfo is invalid: " + check.message());
-  }
   if (std::strncmp(info->run_id, run.c_str(), sizeof info->run_id) != 0) {
     spdlog::warn("RunInfo names run '{}' in partition '{}'", info->run_id, run);
   }
   return info;
 }
 
-void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) {
-  if (config::RolloutConfigHash(mine) == info.config_hash) return;
+config::RunConfig LearnerConfig(const uavmec_RunInfo& info) {
+  return config::ParseConfig(std::string(info.config_text), "RunInfo.config_text");
+}
+
+std::string ConfigMismatch(const config::RunConfig& mine, const uavmec_RunInfo& info) {
+  if (config::RolloutConfigHash(mine) == info.config_hash) return "";
   std::string diff;
   try {
-    const config::RunConfig learners =
-        config::ParseConfig(std::string(info.config_text), "RunInfo.config_text");
-    diff = ConfigDifference(config::RolloutPart(mine), config::RolloutPart(learners));
+    diff = ConfigDifference(config::RolloutPart(mine), config::RolloutPart(LearnerConfig(info)));
   } catch (const std::exception& e) {
     diff = std::string("the learner's config text does not parse here (") + e.what() + ")";
   }
   if (diff.empty()) diff = "hashes differ but no field does (a different build of config.proto?)";
-  throw ExitError(kExitConfigMismatch, "config mismatch with the learner: " + diff);
+  return "config mismatch with the learner: " + diff;
+}
+
+void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) {
+  const std::string mismatch = ConfigMismatch(mine, info);
+  if (!mismatch.empty()) throw ExitError(kExitConfigMismatch, mismatch);
 }
 
 LearnerWatch::LearnerWatch(const RunSession& session)
-    : reader_(session.subscriber()), last_heard_ns_(NowNs()) {}
+    : reader_(session.subscriber()), live_(reader_.handle()), last_heard_ns_(NowNs()) {}
+
+void LearnerWatch::Follow(uint64_t incarnation) {
+  if (following_ && incarnation == incarnation_) return;
+  following_ = true;
+  incarnation_ = incarnation;
+  finished_ = expert_full_ = false;
+  waiting_batch_ = -1;
+  missing_.clear();
+  last_heard_ns_ = NowNs();
+}
 
 void LearnerWatch::Poll() {
-  reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
+  reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t& info) {
+    writers_[s.incarnation] = info.publication_handle;
+    if (following_ && s.incarnation != incarnation_) return;
     last_heard_ns_ = NowNs();
     if (s.finished) finished_ = true;
     expert_full_ = s.expert_full;
+    waiting_batch_ = s.waiting_batch;
+    const auto missing = View(s.missing);
+    missing_.assign(missing.begin(), missing.begin() + missing.size);
   });
 }
 
 double LearnerWatch::SilentFor() const { return (NowNs() - last_heard_ns_) * 1e-9; }
 
 void LearnerWatch::Rearm() { last_heard_ns_ = NowNs(); }
+
+bool LearnerWatch::Alive(uint64_t incarnation) const {
+  const auto it = writers_.find(incarnation);
+  return it != writers_.end() && live_.alive(it->second);
+}
+
+bool LearnerWatch::Missing(uint32_t group, uint32_t uav, uint32_t num_uavs) const {
+  const uint32_t sender = group * num_uavs + uav;
+  return std::find(missing_.begin(), missing_.end(), sender) != missing_.end();
+}
 
 }  // namespace uavmec::transport

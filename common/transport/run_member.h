@@ -4,21 +4,29 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "config.pb.h"
 #include "transport/endpoint.h"
+#include "transport/ownership.h"
 #include "uavmec.h"
 
 namespace uavmec::transport {
 
-// Process exit codes of uavmec_worker and uavmec_expert.
+// Process exit codes of every uavmec process (docs/operations.md, "Exit codes").
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 2;           // bad flags, unreadable config, DDS failure
 inline constexpr int kExitConfigMismatch = 3;  // RunInfo disagrees with this process's config
-inline constexpr int kExitLearnerGone = 4;     // no learner heard for the learner timeout
+inline constexpr int kExitLearnerGone = 4;     // no RunInfo within --learner-timeout at the start
+inline constexpr int kExitStalled = 5;         // no progress for run.stall_timeout_s
+inline constexpr int kExitAnotherLearner = 6;  // the learner: another one is running this run
+
+// How often a process that waits says what it waits for (log line and status topic).
+inline constexpr double kWaitReportS = 5;
 
 // A failure that ends the process with `code()`; what() is the message for stderr.
 class ExitError : public std::runtime_error {
@@ -47,35 +55,65 @@ void ThrowIfStopped();
 // "scenario.num_sds is 50 here, 100 at the learner"; empty if none does.
 std::string ConfigDifference(const config::RunConfig& mine, const config::RunConfig& learners);
 
-// Waits for the run's RunInfo (transient-local, so a late joiner gets it) and checks it with
-// CheckRunInfo. Throws ExitError: kExitConfigMismatch for another protocol version or an invalid
-// RunInfo, kExitLearnerGone when none arrives within `timeout_s`; Stopped on a signal.
-std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
-                                               int domain, double timeout_s);
+// Why a RunInfo will not do for this process ("" when it will): the config check, for one.
+using RunInfoFilter = std::function<std::string(const uavmec_RunInfo&)>;
 
-// Throws ExitError(kExitConfigMismatch) naming the first differing field unless `mine` has the
-// learner's rollout config hash (config::RolloutConfigHash: learner-only fields do not count).
+// Waits for the run's RunInfo (transient-local, so a late joiner gets it). One that fails
+// CheckRunInfo (another protocol version, bad dimensions) or `filter` is logged and passed over,
+// so that a stranger's sample cannot end this process while the real learner's is on its way.
+// Throws ExitError: kExitConfigMismatch naming the refusal when no RunInfo that will do followed
+// it within 2 s (or `timeout_s` ran out after one), kExitLearnerGone when none at all came within
+// `timeout_s`; Stopped on a signal.
+std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
+                                               int domain, double timeout_s,
+                                               const RunInfoFilter& filter = nullptr);
+
+// "" if `mine` has the learner's rollout config hash (config::RolloutConfigHash: learner-only
+// fields do not count), else "config mismatch with the learner: <first differing field>".
+std::string ConfigMismatch(const config::RunConfig& mine, const uavmec_RunInfo& info);
+// Throws ExitError(kExitConfigMismatch) with ConfigMismatch's message unless it is "".
 void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info);
 
-// The learner's LearnerStatus (best-effort, so read often): when it was last heard and whether it
-// said finished / expert_full. Poll() takes what arrived.
+// The learner config inside a RunInfo (its config_text); throws config::ConfigError.
+config::RunConfig LearnerConfig(const uavmec_RunInfo& info);
+
+// The learners' LearnerStatus (best-effort, so read often). A process follows one learner
+// incarnation (Follow): finished, expert_full, the silence clock and the wait figures are that
+// learner's; others are remembered, with whether their status writer is alive.
 class LearnerWatch {
  public:
   explicit LearnerWatch(const RunSession& session);
+  // Before any Follow, every learner's status counts.
+  void Follow(uint64_t incarnation);
+  uint64_t followed() const { return incarnation_; }
   void Poll();
   bool finished() const { return finished_; }
   bool expert_full() const { return expert_full_; }
-  // Seconds since a status was last taken (or since construction / the last Rearm).
+  // Seconds since the followed learner's status was last taken (or since construction / the
+  // last Rearm).
   double SilentFor() const;
   // Restarts the silence clock: a wait that begins now gives the learner the full timeout even
   // if this process was busy (not polling) before.
   void Rearm();
+  // Whether the learner of `incarnation` has a status writer that DDS sees alive (its liveliness
+  // lapses within about a second of a kill or a cut; a learner never heard is not alive).
+  bool Alive(uint64_t incarnation) const;
+  // The followed learner's last word on what it needs: the batch (-1: none in particular) and
+  // whether the (group, uav) sender's trajectory of it is missing.
+  int64_t waiting_batch() const { return waiting_batch_; }
+  bool Missing(uint32_t group, uint32_t uav, uint32_t num_uavs) const;
 
  private:
   Reader<uavmec_LearnerStatus> reader_;
+  LiveWriters live_;
+  uint64_t incarnation_ = 0;
+  bool following_ = false;
+  std::map<uint64_t, dds_instance_handle_t> writers_;  // incarnation -> its status writer
   int64_t last_heard_ns_;
   bool finished_ = false;
   bool expert_full_ = false;
+  int64_t waiting_batch_ = -1;
+  std::vector<uint32_t> missing_;
 };
 
 }  // namespace uavmec::transport

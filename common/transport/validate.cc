@@ -54,6 +54,8 @@ RunDims RunDims::FromRunInfo(const uavmec_RunInfo& info) {
   d.slots = info.slots;
   d.replicas = info.replicas;
   d.actor_kind = info.actor_kind;
+  d.flight_params = info.flight_params;
+  d.alloc_params = info.alloc_params;
   return d;
 }
 
@@ -68,7 +70,10 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info) {
       .Dim("replicas", info.replicas, uavmec_kMaxReplicas)
       .Dim("slots x replicas", uint64_t{info.slots} * info.replicas, uavmec_kMaxSteps)
       .Below("sync_lag", info.sync_lag, 2)
-      .Below("actor_kind", info.actor_kind, 2);
+      .Below("actor_kind", info.actor_kind, 2)
+      .Dim("flight_params", info.flight_params, uavmec_kMaxActorParams)
+      .Dim("alloc_params", info.alloc_params, uavmec_kMaxActorParams)
+      .Dim("groups", info.groups, uavmec_kMaxGroups);
   return c;
 }
 
@@ -140,11 +145,8 @@ SampleCheck CheckPolicyWeights(const uavmec_PolicyWeights& w, const RunDims& dim
   c.Below("uav", w.uav, dims.num_uavs).Equal("actor_kind", w.actor_kind, dims.actor_kind);
   CheckShape(&c, "flight_shape", w.flight_shape, dims.obs_dim, dims.flight_dim);
   CheckShape(&c, "alloc_shape", w.alloc_shape, dims.obs_dim, dims.alloc_dim);
-  c.Dim("flight_params", w.flight_params._length, uavmec_kMaxActorParams)
-      .Dim("alloc_params", w.alloc_params._length, uavmec_kMaxActorParams)
-      // Any length goes (the layout is nn's); this is only the null-buffer check.
-      .Length("flight_params", w.flight_params, w.flight_params._length)
-      .Length("alloc_params", w.alloc_params, w.alloc_params._length)
+  c.Length("flight_params", w.flight_params, dims.flight_params)
+      .Length("alloc_params", w.alloc_params, dims.alloc_params)
       .Length("obs_mean", w.obs_mean, dims.obs_dim)
       .Length("obs_var", w.obs_var, dims.obs_dim)
       .Finite("flight_params", w.flight_params)
@@ -186,6 +188,20 @@ SampleCheck CheckUavState(const uavmec_UavState& s, const RunDims& dims) {
       .Below("slot", s.slot, uint64_t{dims.slots} + 1)
       .Length("positions", s.positions, uint64_t{2} * s.replicas)
       .Finite("positions", s.positions);
+  return c;
+}
+
+SampleCheck CheckUavState(const uavmec_UavState& s, const RunDims& dims, const Box& box) {
+  SampleCheck c = CheckUavState(s, dims);
+  if (!c.ok()) return c;
+  const auto p = View(s.positions);
+  for (size_t i = 0; i + 1 < p.size; i += 2) {
+    if (!(p[i] >= box.x0 && p[i] <= box.x1 && p[i + 1] >= box.y0 && p[i + 1] <= box.y1)) {
+      return c.Fail(RejectCause::kRange, "positions",
+                    "replica " + std::to_string(i / 2) + " at (" + std::to_string(p[i]) + ", " +
+                        std::to_string(p[i + 1]) + ") outside its sub-area");
+    }
+  }
   return c;
 }
 

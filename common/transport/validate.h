@@ -143,6 +143,8 @@ struct RunDims {
   uint32_t slots = 0;
   uint32_t replicas = 0;
   uint32_t actor_kind = 0;
+  uint32_t flight_params = 0;  // of one actor, as every PolicyWeights must have
+  uint32_t alloc_params = 0;
 
   static RunDims FromRunInfo(const uavmec_RunInfo& info);
   uint32_t steps() const { return slots * replicas; }
@@ -157,8 +159,9 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info);
 SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims);
 
 // PolicyWeights: uav < num_uavs; actor_kind as RunInfo's; each shape has >= 2 widths, starts at
-// obs_dim and ends at flight_dim / alloc_dim; parameters non-empty and finite; obs_mean / obs_var
-// of obs_dim, finite, var >= 0.
+// obs_dim and ends at flight_dim / alloc_dim; exactly RunInfo's parameter counts, finite;
+// obs_mean / obs_var of obs_dim, finite, var >= 0. All of it before a worker lets go of the
+// weights it holds.
 SampleCheck CheckPolicyWeights(const uavmec_PolicyWeights& w, const RunDims& dims);
 
 // ExpertSamples: uav < num_uavs; dims as in `dims`; 1 <= count <= kMaxSteps; lengths count x dim;
@@ -167,5 +170,11 @@ SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dim
 
 // UavState: uav < num_uavs; replicas as in `dims`; slot <= slots; positions 2 x replicas, finite.
 SampleCheck CheckUavState(const uavmec_UavState& s, const RunDims& dims);
+// The rectangle a UAV's positions must lie in (its sub-area: the simulator never leaves it).
+struct Box {
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+};
+// CheckUavState, then every (x, y) inside `box` (kRange otherwise).
+SampleCheck CheckUavState(const uavmec_UavState& s, const RunDims& dims, const Box& box);
 
 }  // namespace uavmec::transport

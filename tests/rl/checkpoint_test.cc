@@ -62,7 +62,8 @@ TEST_F(CheckpointTest, RoundTripRestoresEverythingAndTrainingContinuesIdenticall
 
   LearnerCore resumed(WithAlgorithm(cfg, "dppoil"));
   resumed.Restore(loaded);
-  FillExpert(resumed);  // the expert buffer is refilled by the expert generator, not stored
+  // The expert buffer came back with the checkpoint: no expert generator is needed.
+  EXPECT_TRUE(resumed.ExpertBufferFull());
   EXPECT_EQ(resumed.ToCheckpoint().SerializeAsString(), loaded.SerializeAsString());
   Round(resumed, 2);
   EXPECT_EQ(resumed.Weights(1).flight, straight.Weights(1).flight);

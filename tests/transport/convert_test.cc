@@ -143,6 +143,8 @@ TEST(ConvertTest, ActorWeightsRoundTripIntoAnotherActor) {
   dims.alloc_dim = alloc_dim;
   dims.slots = 4;
   dims.replicas = 3;
+  dims.flight_params = static_cast<uint32_t>(w.flight.size());
+  dims.alloc_params = static_cast<uint32_t>(w.alloc.size());
   const SampleCheck check = CheckPolicyWeights(s, dims);
   ASSERT_TRUE(check.ok()) << check.message();
 

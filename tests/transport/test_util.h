@@ -20,6 +20,9 @@ inline RunDims SmallDims() {
   d.alloc_dim = 3;
   d.slots = 4;
   d.replicas = 3;
+  // The WeightsData layout below: obs -> 8 -> flight (+ 2 log-stds), obs -> 8 -> alloc.
+  d.flight_params = d.obs_dim * 8 + 8 + 8 * d.flight_dim + d.flight_dim + 2;
+  d.alloc_params = d.obs_dim * 8 + 8 + 8 * d.alloc_dim + d.alloc_dim;
   return d;
 }
 

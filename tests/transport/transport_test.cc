@@ -189,6 +189,11 @@ TEST_F(TransportTest, RunInfoRoundTripWithCopies) {
   sent->alloc_dim = 5;
   sent->slots = 30;
   sent->replicas = 16;
+  sent->groups = 1;
+  sent->flight_params = 9794;
+  sent->alloc_params = 9797;
+  sent->incarnation = 0xfeedfacecafebeefULL;
+  sent->resumed_version = -1;
   const std::string text = "scenario { num_uavs: 4 }\n" + std::string(40000, 'x');
   std::snprintf(sent->config_text, sizeof(sent->config_text), "%s", text.c_str());
 
@@ -206,6 +211,8 @@ TEST_F(TransportTest, RunInfoRoundTripWithCopies) {
   EXPECT_EQ(info.config_hash, 0x0123456789abcdefULL);
   EXPECT_EQ(info.obs_dim, 82u);
   EXPECT_EQ(info.replicas, 16u);
+  EXPECT_EQ(info.incarnation, 0xfeedfacecafebeefULL);
+  EXPECT_EQ(info.resumed_version, -1);
   EXPECT_EQ(std::string(info.config_text), text);
   EXPECT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
   EXPECT_EQ(RunDims::FromRunInfo(info).steps(), 480u);

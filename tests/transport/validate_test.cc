@@ -149,7 +149,21 @@ TEST(ValidateTest, RunInfoChecks) {
   info.alloc_dim = 5;
   info.slots = 30;
   info.replicas = 16;
+  info.groups = 1;
+  info.flight_params = 9794;
+  info.alloc_params = 9797;
   EXPECT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
+
+  // Workers check every PolicyWeights against these counts, so they must be real ones.
+  uavmec_RunInfo no_params = info;
+  no_params.alloc_params = 0;
+  EXPECT_TRUE(Mentions(CheckRunInfo(no_params), "alloc_params"));
+  // LearnerStatus lists missing senders in a sequence of kMaxSenders = kMaxUavs x kMaxGroups.
+  uavmec_RunInfo groups = info;
+  groups.groups = uavmec_kMaxGroups + 1;
+  EXPECT_TRUE(Mentions(CheckRunInfo(groups), "groups"));
+  groups.groups = uavmec_kMaxGroups;
+  EXPECT_TRUE(CheckRunInfo(groups).ok());
 
   uavmec_RunInfo old = info;
   old.protocol_version = uavmec_kProtocolVersion + 1;
