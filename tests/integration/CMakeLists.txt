@@ -18,3 +18,15 @@ uavmec_add_test(dds_profile_test SOURCES dds_profile_test.cc LABELS "integration
 target_compile_definitions(dds_profile_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(dds_profile_test uavmec_learner uavmec_worker uavmec_expert)
+
+# uavmec_checkpoint_hash CKPT...: rl::WeightsHash of each checkpoint, for the shell tests.
+add_executable(uavmec_checkpoint_hash checkpoint_hash.cc)
+target_link_libraries(uavmec_checkpoint_hash PRIVATE uavmec_rl)
+
+# deploy/run_hosts.sh over three network-namespace hosts (LAN and unicast profiles, link cuts of
+# 2 s and 60 s, kill -9 of a host's workers). Needs root, as CI has; fails without it. The 60 s
+# cut takes most of its 3-4 minutes.
+add_test(NAME multihost_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(multihost_test PROPERTIES LABELS "integration;netns" TIMEOUT 600)
