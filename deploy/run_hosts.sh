@@ -264,7 +264,8 @@ member_script() {
 }
 
 # Runs a member until it exits; with --restart-workers, again after a failure, as the systemd
-# units do (Restart=on-failure, but not after exit 3: a config or protocol mismatch stays one).
+# units do (Restart=on-failure, but not after exit 3, a config or protocol mismatch that stays
+# one, nor 5, a stall past run.stall_timeout_s, which asked it to give up).
 supervise() {
   local name=$1 i=$2 script=$3 rc
   while :; do
@@ -277,7 +278,7 @@ supervise() {
     echo "== run_hosts: $name exited $rc at $(date -u +%Y-%m-%dT%H:%M:%SZ)" >> "$out/$name.log"
     [ ! -e "$state/stopping" ] || return 0
     if [ "$rc" -eq 0 ]; then return 0; fi
-    if [ "$restart" != yes ] || [ "$rc" -eq 3 ]; then
+    if [ "$restart" != yes ] || [ "$rc" -eq 3 ] || [ "$rc" -eq 5 ]; then
       echo "run_hosts.sh: $name exited $rc (see $out/$name.log)" >&2
       return 0
     fi
