@@ -80,9 +80,7 @@ class DdsLearner {
         weights_writer_(session_.publisher()),
         status_writer_(session_.publisher()),
         trajectory_reader_(session_.subscriber()),
-        trajectory_live_(trajectory_reader_.handle()),
         expert_reader_(session_.subscriber()),
-        expert_live_(expert_reader_.handle()),
         process_id_(transport::ProcessId("learner")),
         incarnation_(NewIncarnation()) {}
 
@@ -150,10 +148,14 @@ class DdsLearner {
           static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()));
       return 0;
     }
-    // Best-effort status: say "finished" for a while so every worker hears it.
+    // Best-effort status: say "finished" for a while so every worker hears it. What still
+    // arrives is taken and dropped meanwhile: a reader left full of samples (a writer that goes
+    // on, such as a stranger's) did not let go at deletion (Cyclone 0.10.2 blocked in
+    // dds_delete).
     for (int i = 0; i < 20; ++i) {
       PublishStatus(true);
       dds_sleepfor(DDS_MSECS(100));
+      DiscardInbound();
     }
     Log("finished: %lld episodes, version %lld, checkpoint %s/latest.ckpt",
         static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()),
@@ -375,6 +377,12 @@ class DdsLearner {
     status_writer_.Write(s);
   }
 
+  void DiscardInbound() {
+    trajectory_reader_.Take([](const uavmec_Trajectory&, const dds_sample_info_t&) {});
+    expert_reader_.Take([](const uavmec_ExpertSamples&, const dds_sample_info_t&) {});
+    other_status_reader_.Take([](const uavmec_LearnerStatus&, const dds_sample_info_t&) {});
+  }
+
   void TakeExpert() {
     expert_reader_.Take([this](const uavmec_ExpertSamples& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
@@ -383,9 +391,9 @@ class DdsLearner {
       if (!check.ok())
         return Drop(std::string("expert_") + transport::RejectCauseName(check.cause()), sender,
                     check.message());
-      if (expert_owner_.Check(s.uav, info.publication_handle, expert_live_) ==
+      if (expert_owner_.Check(s.uav, info.publication_handle, expert_reader_.handle()) ==
           Ownership::kImpostor) {
-        return Drop("expert_impostor", sender, "a second expert writer while the first is alive");
+        return Drop("expert_impostor", sender, "a second expert writer while the first is there");
       }
       const std::string cause = core_.AddExpertSamples(transport::ToExpertSamples(s));
       if (cause.empty()) {
@@ -409,14 +417,14 @@ class DdsLearner {
       if (s.uav >= dims_.num_uavs || s.group >= static_cast<std::uint32_t>(cfg_.run().groups())) {
         return Drop("range", sender, "no such sender (uav or group out of range)");
       }
-      // One writer speaks for a (group, uav) while it is alive (transport/ownership.h).
+      // One writer speaks for a (group, uav) while it is there (transport/ownership.h).
       const SenderKey key{s.group, s.uav};
-      switch (trajectory_owner_.Check(key, info.publication_handle, trajectory_live_)) {
+      switch (trajectory_owner_.Check(key, info.publication_handle, trajectory_reader_.handle())) {
         case Ownership::kImpostor:
           return Drop("impostor", sender,
-                      "a second writer for this (group, uav) while the first is alive");
+                      "a second writer for this (group, uav) while the first is there");
         case Ownership::kTakeover:
-          Log("a new writer took over %s (the previous one's liveliness was lost)", sender.c_str());
+          Log("a new writer took over %s (the previous one is gone)", sender.c_str());
           senders_[key] = SenderState{};
           break;
         case Ownership::kOwner:
@@ -490,9 +498,7 @@ class DdsLearner {
   transport::Writer<uavmec_PolicyWeights> weights_writer_;
   transport::Writer<uavmec_LearnerStatus> status_writer_;
   transport::Reader<uavmec_Trajectory> trajectory_reader_;
-  transport::LiveWriters trajectory_live_;  // right after its reader: see ownership.h
   transport::Reader<uavmec_ExpertSamples> expert_reader_;
-  transport::LiveWriters expert_live_;
   transport::WriterOwnership<SenderKey> trajectory_owner_;
   transport::WriterOwnership<std::uint32_t> expert_owner_;
   transport::RunDims dims_;

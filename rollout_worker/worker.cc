@@ -20,6 +20,7 @@
 #include "sim/layout.h"
 #include "sim/sub_area.h"
 #include "transport/convert.h"
+#include "transport/ownership.h"
 #include "transport/validate.h"
 
 namespace uavmec::worker {
@@ -160,9 +161,7 @@ class Worker {
         recorder_(o.uav, replicas_, params_.slots, params_.ObsDim(), params_.AllocDim()),
         run_info_reader_(session.subscriber()),
         weights_reader_(session.subscriber()),
-        weights_live_(weights_reader_.handle()),
         state_reader_(session.subscriber()),
-        state_live_(state_reader_.handle()),
         state_writer_(session.publisher()),
         trajectory_writer_(session.publisher()),
         status_writer_(session.publisher()),
@@ -349,12 +348,12 @@ class Worker {
         }
         return;
       }
-      if (weights_owner_.Check(w.incarnation, info.publication_handle, weights_live_) ==
+      if (weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
           Ownership::kImpostor) {
         ++dropped_weights_;
         LogOnce("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
                                         " from a second writer claiming the learner " +
-                                        Hex(w.incarnation) + " while its own writer is alive");
+                                        Hex(w.incarnation) + " while its own writer is there");
         return;
       }
       received_.insert_or_assign(static_cast<int64_t>(w.version), transport::ToWeights(w));
@@ -547,10 +546,11 @@ class Worker {
                 "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
         return;
       }
-      if (state_owner_.Check(s.uav, info.publication_handle, state_live_) == Ownership::kImpostor) {
+      if (state_owner_.Check(s.uav, info.publication_handle, state_reader_.handle()) ==
+          Ownership::kImpostor) {
         LogOnce("state impostor " + std::to_string(s.uav),
                 "dropped UavState for uav " + std::to_string(s.uav) +
-                    " from a second writer while the first is alive");
+                    " from a second writer while the first is there");
         return;
       }
       const SlotKey key{s.episode, s.slot};
@@ -749,9 +749,7 @@ class Worker {
   rl::TrajectoryRecorder recorder_;
   transport::Reader<uavmec_RunInfo> run_info_reader_;
   transport::Reader<uavmec_PolicyWeights> weights_reader_;
-  transport::LiveWriters weights_live_;  // right after its reader: see ownership.h
   transport::Reader<uavmec_UavState> state_reader_;
-  transport::LiveWriters state_live_;
   transport::WriterOwnership<uint64_t> weights_owner_;  // by learner incarnation
   transport::WriterOwnership<uint32_t> state_owner_;    // by peer uav
   transport::Writer<uavmec_UavState> state_writer_;

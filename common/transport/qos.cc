@@ -42,9 +42,6 @@ Qos LatestValueWriter() {
                               DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_writer_data_lifecycle(q.get(), false);
-  // A reader tells a dead learner from a live one within the lease (LiveWriters): weights of
-  // another learner are only taken once the followed one's are not alive.
-  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
   return q;
 }
 
@@ -104,7 +101,6 @@ Qos WeightsReaderQos() {
 
 Qos ExpertWriterQos() {
   Qos q = Reliable();
-  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_ALL, 0);
   dds_qset_resource_limits(q.get(), kExpertWriterMaxSamples, DDS_LENGTH_UNLIMITED,
                            kExpertWriterMaxSamples);

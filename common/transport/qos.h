@@ -28,8 +28,8 @@ class Qos {
   dds_qos_t* qos_;
 };
 
-// Automatic liveliness lease on every writer whose death matters (all but the best-effort status
-// topics' readers): a killed process is seen after ~0.3 s, not at the 7-10 s participant lease.
+// Automatic liveliness lease on the topics whose writers' death matters (Trajectory, UavState,
+// status): a killed process is seen after ~0.3 s instead of the 7-10 s participant lease.
 inline constexpr dds_duration_t kLivelinessLease = DDS_SECS(1);
 // How long a reliable write may block on a full history (slow or unreachable reader) before it
 // returns TIMEOUT and the sample is not sent.

@@ -184,7 +184,7 @@ void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) 
 }
 
 LearnerWatch::LearnerWatch(const RunSession& session)
-    : reader_(session.subscriber()), live_(reader_.handle()), last_heard_ns_(NowNs()) {}
+    : reader_(session.subscriber()), last_heard_ns_(NowNs()) {}
 
 void LearnerWatch::Follow(uint64_t incarnation) {
   if (following_ && incarnation == incarnation_) return;
@@ -197,8 +197,8 @@ void LearnerWatch::Follow(uint64_t incarnation) {
 }
 
 void LearnerWatch::Poll() {
-  reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t& info) {
-    writers_[s.incarnation] = info.publication_handle;
+  reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
+    heard_ns_[s.incarnation] = NowNs();
     if (following_ && s.incarnation != incarnation_) return;
     last_heard_ns_ = NowNs();
     if (s.finished) finished_ = true;
@@ -214,8 +214,8 @@ double LearnerWatch::SilentFor() const { return (NowNs() - last_heard_ns_) * 1e-
 void LearnerWatch::Rearm() { last_heard_ns_ = NowNs(); }
 
 bool LearnerWatch::Alive(uint64_t incarnation) const {
-  const auto it = writers_.find(incarnation);
-  return it != writers_.end() && live_.alive(it->second);
+  const auto it = heard_ns_.find(incarnation);
+  return it != heard_ns_.end() && (NowNs() - it->second) * 1e-9 < kLearnerHeardS;
 }
 
 bool LearnerWatch::Missing(uint32_t group, uint32_t uav, uint32_t num_uavs) const {

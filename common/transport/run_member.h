@@ -12,7 +12,6 @@
 
 #include "config.pb.h"
 #include "transport/endpoint.h"
-#include "transport/ownership.h"
 #include "uavmec.h"
 
 namespace uavmec::transport {
@@ -27,6 +26,8 @@ inline constexpr int kExitAnotherLearner = 6;  // the learner: another one is ru
 
 // How often a process that waits says what it waits for (log line and status topic).
 inline constexpr double kWaitReportS = 5;
+// A learner not heard for this long is taken for gone (when another one stands by).
+inline constexpr double kLearnerHeardS = 3;
 
 // A failure that ends the process with `code()`; what() is the message for stderr.
 class ExitError : public std::runtime_error {
@@ -95,8 +96,8 @@ class LearnerWatch {
   // Restarts the silence clock: a wait that begins now gives the learner the full timeout even
   // if this process was busy (not polling) before.
   void Rearm();
-  // Whether the learner of `incarnation` has a status writer that DDS sees alive (its liveliness
-  // lapses within about a second of a kill or a cut; a learner never heard is not alive).
+  // Whether the learner of `incarnation` was heard within kLearnerHeardS (it publishes its status
+  // four times a second, busy or waiting; a learner never heard is not alive).
   bool Alive(uint64_t incarnation) const;
   // The followed learner's last word on what it needs: the batch (-1: none in particular) and
   // whether the (group, uav) sender's trajectory of it is missing.
@@ -105,10 +106,9 @@ class LearnerWatch {
 
  private:
   Reader<uavmec_LearnerStatus> reader_;
-  LiveWriters live_;
   uint64_t incarnation_ = 0;
   bool following_ = false;
-  std::map<uint64_t, dds_instance_handle_t> writers_;  // incarnation -> its status writer
+  std::map<uint64_t, int64_t> heard_ns_;  // incarnation -> when its status was last taken
   int64_t last_heard_ns_;
   bool finished_ = false;
   bool expert_full_ = false;

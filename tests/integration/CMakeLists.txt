@@ -30,3 +30,12 @@ add_test(NAME multihost_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(multihost_test PROPERTIES LABELS "integration;netns" TIMEOUT 600)
+
+# Faults: kill -9 and resume of the learner in a loop, a second learner, stalls, a frozen learner,
+# late peers, a stranger publishing into the run.
+uavmec_add_test(fault_test SOURCES fault_test.cc
+                LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
+                TIMEOUT 240)
+target_compile_definitions(fault_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(fault_test uavmec_learner uavmec_worker uavmec_expert)

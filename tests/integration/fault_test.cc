@@ -1,0 +1,287 @@
+// Faults, tried as an operator and as an outsider would: the learner killed -9 and resumed (in a
+// loop), a second learner on the same run, a learner that stalls or freezes past the DDS lease, a
+// peer whose positions arrive late, and a stranger in the run's partition publishing valid-shaped
+// trajectories and weights. The real processes over real DDS, on the loopback profile.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "config/config.h"
+#include "fixture.h"
+#include "rl/checkpoint_io.h"
+#include "rl/trajectory.h"
+#include "transport/convert.h"
+#include "transport/endpoint.h"
+#include "transport/entity.h"
+#include "transport/sequence.h"
+
+namespace uavmec {
+namespace {
+
+using testing::Process;
+using testing::WaitFor;
+
+bool Contains(const std::string& text, const std::string& what) {
+  return text.find(what) != std::string::npos;
+}
+
+std::unique_ptr<Process> Expert(Integration& t, const std::string& cfg, const std::string& tag) {
+  std::vector<std::string> argv = {t.Bin("uavmec_expert"), "--config", cfg};
+  for (auto& a : t.Common()) argv.push_back(a);
+  return std::make_unique<Process>(argv, t.dir() + "/expert" + tag + ".log");
+}
+
+// kill -9 of the learner at random moments, three times in one run, each followed by a resume
+// with only the learner restarted: the workers follow the new incarnation and play the batch it
+// needs, the DPPOIL expert buffer comes back with the checkpoint (the expert generator exited
+// long before), and a temp file left by a killed checkpoint write is removed.
+TEST_F(Integration, LearnerKilledAtRandomMomentsResumesAndFinishes) {
+  const std::string cfg = Config("episodes: 400");  // 100 versions of 4 episodes
+  const std::string out = dir() + "/run";
+  auto learner = Learner(cfg, "dppoil");
+  auto expert = Expert(*this, cfg, "");
+  auto workers = Workers(cfg);
+  ExpectExit(*expert, 0, 60s, "expert (exits once the buffer is full)");
+  const unsigned seed = std::random_device{}();
+  std::mt19937 rng(seed);
+  SCOPED_TRACE("kill moments drawn with seed " + std::to_string(seed));
+  std::vector<std::int64_t> resumed_at;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    // A checkpoint to resume from, then a random number of further updates (1-6 metrics rows:
+    // at least one, so that each incarnation is seen to work before it is killed).
+    const int rows = MetricsRows();
+    const int more = 1 + static_cast<int>(rng() % 6);
+    ASSERT_TRUE(WaitFor(
+        [&] {
+          return std::filesystem::exists(out + "/latest.ckpt") && MetricsRows() >= rows + more;
+        },
+        60s))
+        << learner->Log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 400));
+    const pid_t killed = learner->pid();
+    learner->Signal(SIGKILL);
+    ASSERT_TRUE(learner->Wait(5s).has_value());
+    // What a kill in the middle of a checkpoint write leaves behind.
+    const std::string stale = out + "/latest.ckpt.tmp." + std::to_string(killed);
+    std::ofstream(stale) << "half a checkpoint";
+    resumed_at.push_back(rl::ReadCheckpointFile(out + "/latest.ckpt").version());
+    learner = Learner(cfg, "dppoil", {"--resume", out});
+    ASSERT_TRUE(WaitFor([&] { return !std::filesystem::exists(stale); }, 20s))
+        << "the stale temp file was not removed; learner log:\n"
+        << learner->Log();
+    EXPECT_TRUE(WaitFor([&] { return Contains(learner->Log(), "resumed from"); }, 10s))
+        << learner->Log();
+  }
+  ExpectExit(*learner, 0, 120s, "last resumed learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 30s, "worker");
+  const auto s = Summary();
+  EXPECT_TRUE(s["finished"].get<bool>()) << s.dump();
+  EXPECT_EQ(s["version"], 100) << s.dump();
+  EXPECT_EQ(s["resumed_version"], resumed_at.back()) << s.dump();
+  // The resumed learners never waited for an expert: the buffer was in the checkpoint.
+  EXPECT_FALSE(Contains(learner->Log(), "the expert buffer")) << learner->Log();
+  for (auto& w : workers) {
+    EXPECT_TRUE(Contains(w->Log(), "following learner")) << w->Log();
+    EXPECT_FALSE(Contains(w->Log(), "is gone: no LearnerStatus")) << w->Log();
+  }
+}
+
+// A second learner started on the run's name while the first is alive refuses to start and
+// names the first (its host and pid), so the workers are never taken over by accident.
+TEST_F(Integration, SecondLearnerOnTheSameRunRefusesNamingTheFirst) {
+  const std::string cfg = Config("episodes: 40");
+  auto first = Learner(cfg, "ppo", {}, dir() + "/first");
+  ASSERT_TRUE(WaitFor([&] { return Contains(first->Log(), "incarnation"); }, 30s)) << first->Log();
+  auto second = Learner(cfg, "ppo", {}, dir() + "/second");
+  ExpectExit(*second, 6, 30s, "second learner");
+  const std::string log = second->Log();
+  EXPECT_TRUE(Contains(log, "another learner is running run '" + run_ + "'")) << log;
+  EXPECT_TRUE(Contains(log, "learner@")) << log;
+  EXPECT_TRUE(Contains(log, ":" + std::to_string(first->pid()))) << log;
+  EXPECT_TRUE(first->running());
+  // The first carries on: its workers can still join and finish.
+  auto workers = Workers(cfg);
+  ExpectExit(*first, 0, 90s, "first learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+}
+
+// run.stall_timeout_s: a learner that gets nothing says what it waits for every few seconds, and
+// gives up after the timeout with a checkpoint and exit code 5 (the summary says why).
+TEST_F(Integration, StalledLearnerSaysWhatItWaitsForAndGivesUpWithACheckpoint) {
+  const std::string cfg = Config("episodes: 40 stall_timeout_s: 6");
+  auto learner = Learner(cfg, "ppo");
+  ExpectExit(*learner, 5, 30s, "learner without workers");
+  const std::string log = learner->Log();
+  EXPECT_TRUE(Contains(log, "waiting 5 s for batch 0 from group 0 uav 0, group 0 uav 1")) << log;
+  EXPECT_TRUE(Contains(log, "stalled")) << log;
+  EXPECT_TRUE(std::filesystem::exists(dir() + "/run/latest.ckpt"));
+  const auto s = Summary();
+  EXPECT_FALSE(s["finished"].get<bool>());
+  EXPECT_TRUE(s["stalled"].get<bool>());
+  EXPECT_TRUE(Contains(s["waiting_for"].get<std::string>(), "group 0 uav 3")) << s.dump();
+}
+
+// A learner frozen (SIGSTOP) for longer than the DDS participant lease: the workers do not exit,
+// they say what they wait for, and when it comes back it is the same learner (the same
+// incarnation: no replay, no takeover); whatever was lost meanwhile is re-sent on its word, and
+// the run finishes.
+TEST_F(Integration, LearnerFrozenPastTheLeaseIsWaitedForAndRejoined) {
+  const std::string cfg = Config("episodes: 80");
+  auto learner = Learner(cfg, "ppo");
+  auto workers = Workers(cfg);
+  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 3; }, 60s)) << learner->Log();
+  learner->Signal(SIGSTOP);
+  std::this_thread::sleep_for(13s);
+  for (auto& w : workers) ASSERT_TRUE(w->running()) << w->Log();
+  learner->Signal(SIGCONT);
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  EXPECT_EQ(Summary()["version"], 20);
+  for (auto& w : workers) {
+    EXPECT_TRUE(Contains(w->Log(), "waiting")) << w->Log();
+    EXPECT_FALSE(Contains(w->Log(), "following learner")) << w->Log();
+  }
+}
+
+// A worker frozen for a moment makes its peers fall back to its last known position: the run
+// finishes but is no longer what the same seed gives in one process, and the learner says so in
+// its summary, its metrics and its status.
+TEST_F(Integration, FallbackPositionsAreReportedAsLeavingTheReproduciblePath) {
+  const std::string cfg = Config("episodes: 48");
+  auto learner = Learner(cfg, "ppo");
+  auto workers = Workers(cfg);
+  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 2; }, 60s)) << learner->Log();
+  workers[1]->Signal(SIGSTOP);
+  std::this_thread::sleep_for(1500ms);  // three peer timeouts of 0.5 s
+  workers[1]->Signal(SIGCONT);
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_FALSE(s["reproducible"].get<bool>()) << s.dump();
+  EXPECT_GT(s["fallback_slots"].get<int>(), 0) << s.dump();
+  EXPECT_TRUE(Contains(s["not_reproducible_because"].get<std::string>(), "fallback")) << s.dump();
+  int senders_with_fallback = 0;
+  for (const auto& sender : s["senders"]) senders_with_fallback += sender["fallback_slots"] > 0;
+  EXPECT_GE(senders_with_fallback, 1) << s.dump();
+  std::ifstream metrics(dir() + "/run/metrics.csv");
+  std::string header, line, last;
+  std::getline(metrics, header);
+  while (std::getline(metrics, line)) last = line;
+  ASSERT_TRUE(Contains(header, ",fallback_slots")) << header;
+  EXPECT_NE(last.substr(last.rfind(',') + 1), "0") << last;
+}
+
+// The run's RunInfo as a stranger in the partition sees it.
+std::unique_ptr<uavmec_RunInfo> ReadRunInfo(const transport::RunSession& session) {
+  transport::Reader<uavmec_RunInfo> reader(session.subscriber());
+  auto info = std::make_unique<uavmec_RunInfo>();
+  bool got = false;
+  WaitFor(
+      [&] {
+        reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
+          std::memcpy(info.get(), &s, sizeof s);
+          got = true;
+        });
+        return got;
+      },
+      30s);
+  return got ? std::move(info) : nullptr;
+}
+
+// A stranger that joins the run's partition once it is under way and publishes, over and over:
+// valid-shaped trajectories for every (group, uav) and for the batches the learner needs next,
+// PolicyWeights for every uav that are of the wrong size, or of the right size but garbage
+// claiming the real learner's incarnation and the next version, and UavStates outside the area.
+// None of it is trained on or played: the run ends with the weights of the clean run of the seed
+// (the in-process driver's, which the clean DDS run equals), and the learner counts impostors.
+TEST_F(Integration, StrangerInThePartitionCannotSteerASyncRun) {
+  const std::string cfg_path = Config("episodes: 80 seed: 11");
+  const config::RunConfig cfg = config::LoadConfigFile(cfg_path);
+  const sim::SimParams p = config::ToSimParams(cfg);
+  auto learner = Learner(cfg_path, "ppo");
+  auto workers = Workers(cfg_path);
+  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 2; }, 60s)) << learner->Log();
+
+  transport::RunSession stranger(run_, domain_);
+  const auto info = ReadRunInfo(stranger);
+  ASSERT_NE(info, nullptr);
+  transport::Writer<uavmec_Trajectory> trajectories(stranger.publisher());
+  transport::Writer<uavmec_PolicyWeights> weights(stranger.publisher());
+  transport::Writer<uavmec_UavState> states(stranger.publisher());
+  // A trajectory that passes every content check (finite, simplex allocations, 0/1 done flags).
+  rl::Trajectory fake;
+  static_cast<rl::StepDims&>(fake) = {p.ObsDim(), rl::kFlightDim, p.AllocDim()};
+  fake.replicas = 4;
+  fake.slots = p.slots;
+  fake.Resize();
+  std::fill(fake.alloc.begin(), fake.alloc.end(), 1.0f / static_cast<float>(p.AllocDim()));
+  std::fill(fake.reward.begin(), fake.reward.end(), 1000.0f);
+  for (int r = 0; r < fake.replicas; ++r) fake.done[(p.slots - 1) * fake.replicas + r] = 1;
+  std::vector<float> wrong_size(17, 0.5f), garbage_flight(info->flight_params, 3.0f),
+      garbage_alloc(info->alloc_params, -3.0f), mean(p.ObsDim(), 0.0f), var(p.ObsDim(), 1.0f);
+  std::uint32_t seq = 0;
+  int rounds = 0;
+  while (!learner->Wait(std::chrono::milliseconds(0)).has_value() && rounds < 400) {
+    const std::int64_t batch = std::max(0, MetricsRows());
+    for (int u = 0; u < p.num_uavs; ++u) {
+      for (std::int64_t b = batch; b < batch + 2; ++b) {
+        fake.uav = u;
+        fake.group = 0;
+        fake.policy_version = b;
+        fake.first_episode = rl::BatchFirstEpisode(b, 1, 0, 0, 4);
+        fake.fragment_seq = seq++;
+        transport::TrajectoryScratch keep;
+        uavmec_Trajectory s;
+        transport::BindTrajectory(fake, run_, &keep, &s);
+        trajectories.Write(s);
+      }
+      for (int kind = 0; kind < 2; ++kind) {
+        uavmec_PolicyWeights w;
+        std::memset(&w, 0, sizeof w);
+        w.uav = static_cast<std::uint32_t>(u);
+        w.incarnation = info->incarnation;
+        w.version = static_cast<std::uint32_t>(batch + 1);
+        w.actor_kind = info->actor_kind;
+        std::vector<std::uint32_t> flight_shape = {info->obs_dim, 32, 32, info->flight_dim},
+                                   alloc_shape = {info->obs_dim, 32, 32, info->alloc_dim};
+        transport::BindSequence(&w.flight_shape, flight_shape, uavmec_kMaxLayerDims, "s");
+        transport::BindSequence(&w.alloc_shape, alloc_shape, uavmec_kMaxLayerDims, "s");
+        transport::BindSequence(&w.flight_params, kind == 0 ? wrong_size : garbage_flight,
+                                uavmec_kMaxActorParams, "f");
+        transport::BindSequence(&w.alloc_params, kind == 0 ? wrong_size : garbage_alloc,
+                                uavmec_kMaxActorParams, "a");
+        transport::BindSequence(&w.obs_mean, mean, uavmec_kMaxObsDim, "m");
+        transport::BindSequence(&w.obs_var, var, uavmec_kMaxObsDim, "v");
+        weights.Write(w);
+      }
+      std::vector<double> far(8, 1e6);
+      uavmec_UavState st;
+      transport::BindUavState(
+          0, u, static_cast<std::uint32_t>(rl::BatchFirstEpisode(batch, 1, 0, 0, 4)), 0, far, &st);
+      states.Write(st);
+    }
+    ++rounds;
+    std::this_thread::sleep_for(100ms);
+  }
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_GT(s["drops"].value("impostor", 0), 0) << s.dump();
+  EXPECT_TRUE(s["reproducible"].get<bool>()) << s.dump();
+  for (auto& w : workers) {
+    EXPECT_TRUE(Contains(w->Log(), "dropped PolicyWeights")) << w->Log();
+  }
+  Process inprocess({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", cfg_path,
+                     "--algo", "ppo", "--out", dir() + "/inprocess"},
+                    dir() + "/inprocess.log");
+  ExpectExit(inprocess, 0, 60s, "in-process learner");
+  EXPECT_EQ(WeightsHash(dir() + "/run/latest.ckpt"), WeightsHash(dir() + "/inprocess/latest.ckpt"));
+}
+
+}  // namespace
+}  // namespace uavmec
