@@ -24,6 +24,7 @@ Maddpg::Maddpg(const config::RunConfig& config, const AgentLayout& layout)
     learners_.push_back(std::make_unique<DeterministicLearner>(
         config, layout.obs_dim, layout.alloc_dim, n * (layout.obs_dim + action_dim),
         AgentSeed(config, a)));
+    learners_.back()->set_preactivation_l2(config.ddpg().maddpg_preactivation_l2());
   }
   obs_.resize(n);
   next_obs_.resize(n);

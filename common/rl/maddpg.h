@@ -9,7 +9,8 @@
 //     transitions drawn for all agents (as Lowe et al.'s code does), in two parallel phases:
 //     every UAV's target action a'_u = mu'_u(o'_u); then, per agent n, the critic step towards
 //     y_n = scale r_n + gamma (1 - done) Q'_n(o', a'), the actor step on Q_n with a_n = mu_n(o_n)
-//     and the others' actions as stored, and agent n's Polyak averaging
+//     and the others' actions as stored (plus Lowe et al.'s pre-activation penalty,
+//     ddpg.maddpg_preactivation_l2), and agent n's Polyak averaging
 // Parameter sharing is not supported (each UAV's critic is its own).
 #pragma once
 

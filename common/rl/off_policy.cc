@@ -104,7 +104,8 @@ double DeterministicLearner::CriticStep(const Eigen::MatrixXf& x, const Eigen::R
 double DeterministicLearner::ActorGradient(const Eigen::MatrixXf& obs_n, Eigen::MatrixXf* x,
                                            int action_row) {
   const int b = static_cast<int>(obs_n.cols());
-  flight_ = actor_.flight().Forward(obs_n).array().tanh().matrix();
+  pre_flight_ = actor_.flight().Forward(obs_n);
+  flight_ = pre_flight_.array().tanh().matrix();
   logits_ = actor_.alloc().Forward(obs_n);
   SoftmaxColumns(logits_, &alloc_);
   x->middleRows(action_row, kFlightDim) = flight_;
@@ -119,6 +120,13 @@ double DeterministicLearner::ActorGradient(const Eigen::MatrixXf& obs_n, Eigen::
   dalloc_ = dx_.middleRows(action_row + kFlightDim, alloc_dim_);
   TanhBackward(flight_, dflight_, &dpre_flight_);
   SoftmaxBackward(alloc_, dalloc_, &dz_);
+  if (preactivation_l2_ > 0) {
+    // + l2 mean(u^2) over the B x action_dim pre-activations u = (pre-tanh flight, logits).
+    const float g =
+        static_cast<float>(2.0 * preactivation_l2_ / (static_cast<double>(b) * action_dim()));
+    dpre_flight_ += g * pre_flight_;
+    dz_ += g * logits_;
+  }
   actor_.flight().ZeroGrad();
   actor_.flight().Backward(obs_n, dpre_flight_);
   actor_.alloc().ZeroGrad();

@@ -5,7 +5,8 @@
 //   targets   a' = mu'(o') from the target actor(s); y = scale r + gamma (1 - done) Q'(o', a')
 //   critic    one Adam step on the MSE of Q(o, a) to y
 //   actor     the deterministic policy gradient: one Adam step on -mean Q(o, mu(o)), dQ/da taken
-//             from the critic's input gradient and carried through tanh and the softmax
+//             from the critic's input gradient and carried through tanh and the softmax, plus
+//             (MADDPG) l2 mean(u^2) of the pre-activations u (pre-tanh flight, allocation logits)
 //   Polyak    theta' <- tau theta + (1 - tau) theta' for the actor and the critic
 #pragma once
 
@@ -62,11 +63,16 @@ class DeterministicLearner {
   // rest of x as given), ascends mean Q(x); returns that mean Q, adds the gradient norm.
   double ActorStep(const Eigen::MatrixXf& obs_n, Eigen::MatrixXf* x, int action_row,
                    double* grad_norm);
-  // ActorStep's gradient alone: sets the actor networks' grads() to d(-mean Q(x))/dtheta, with
-  // mu(obs_n) written into x as above; returns mean Q. For tests and ActorStep.
+  // ActorStep's gradient alone: sets the actor networks' grads() to d(-mean Q(x))/dtheta (plus
+  // the pre-activation penalty's), with mu(obs_n) written into x as above; returns mean Q. For
+  // tests and ActorStep.
   double ActorGradient(const Eigen::MatrixXf& obs_n, Eigen::MatrixXf* x, int action_row);
   nn::Mlp<float>& critic() { return critic_; }
   void Polyak(double tau);
+  // Weight of the actor's pre-activation penalty (Lowe et al.'s MADDPG; 0, DDPG's, leaves the
+  // actor loss -mean Q): keeps the softmax and tanh heads out of saturation, where the policy
+  // gradient vanishes.
+  void set_preactivation_l2(double l2) { preactivation_l2_ = l2; }
 
   // Checkpoint order: flight (actor), alloc, critic, then their targets (no optimiser).
   std::vector<NetworkState> Networks();
@@ -82,7 +88,8 @@ class DeterministicLearner {
   nn::Mlp<float> target_flight_, target_alloc_, critic_, target_critic_;
   nn::Adam<float> flight_adam_, alloc_adam_, critic_adam_;
   Rng rng_;
-  Eigen::MatrixXf flight_, alloc_, dflight_, dalloc_, dpre_flight_, dz_, dx_, logits_;
+  double preactivation_l2_ = 0;
+  Eigen::MatrixXf pre_flight_, flight_, alloc_, dflight_, dalloc_, dpre_flight_, dz_, dx_, logits_;
   Eigen::RowVectorXf q_, dq_;
 };
 

@@ -88,6 +88,43 @@ TEST(OffPolicy, DeterministicPolicyGradientMatchesFiniteDifferences) {
   }
 }
 
+// MADDPG's pre-activation penalty l2 mean(u^2) by hand: with a zero critic (dQ/da = 0) and
+// actors whose only non-zero parameters are the head biases, u is the bias in every column, so
+// d/d(bias_k) = 2 l2 B u_k / (B action_dim) = 2 l2 u_k / action_dim, and no weight moves.
+TEST(OffPolicy, PreactivationPenaltyGradientByHand) {
+  const config::RunConfig cfg = SmallConfig("network { hidden: 4 } ddpg { hidden: 4 }");
+  const int od = 3, alloc_dim = 3, ad = kFlightDim + alloc_dim;  // action_dim 5
+  DeterministicLearner learner(cfg, od, alloc_dim, od + ad, 5);
+  nn::Mlp<float>& flight = learner.actor().flight();
+  nn::Mlp<float>& alloc = learner.actor().alloc();
+  for (auto* mlp : {&flight, &alloc, &learner.critic()}) {
+    for (auto& p : mlp->params()) p = 0.0f;
+  }
+  flight.bias(flight.num_layers() - 1) << 1.0f, -2.0f;
+  alloc.bias(alloc.num_layers() - 1) << 0.5f, 0.0f, 1.0f;
+  const Eigen::MatrixXf obs = Eigen::MatrixXf::Random(od, 4);
+  Eigen::MatrixXf x = Eigen::MatrixXf::Zero(od + ad, 4);
+  learner.set_preactivation_l2(0.5);  // 2 x 0.5 / 5 = 0.2 per unit of u
+  EXPECT_EQ(learner.ActorGradient(obs, &x, od), 0.0);
+  const Eigen::VectorXf gf = flight.bias_grad(flight.num_layers() - 1);
+  const Eigen::VectorXf ga = alloc.bias_grad(alloc.num_layers() - 1);
+  EXPECT_FLOAT_EQ(gf(0), 0.2f);
+  EXPECT_FLOAT_EQ(gf(1), -0.4f);
+  EXPECT_FLOAT_EQ(ga(0), 0.1f);
+  EXPECT_FLOAT_EQ(ga(1), 0.0f);
+  EXPECT_FLOAT_EQ(ga(2), 0.2f);
+  float weights = 0;
+  for (auto* mlp : {&flight, &alloc}) {
+    for (int l = 0; l < mlp->num_layers(); ++l) weights += mlp->weight_grad(l).squaredNorm();
+  }
+  EXPECT_EQ(weights, 0.0f);
+  // DDPG's 0: no gradient at all.
+  learner.set_preactivation_l2(0);
+  learner.ActorGradient(obs, &x, od);
+  EXPECT_EQ(flight.bias_grad(flight.num_layers() - 1).squaredNorm(), 0.0f);
+  EXPECT_EQ(alloc.bias_grad(alloc.num_layers() - 1).squaredNorm(), 0.0f);
+}
+
 TEST(OffPolicy, ReplayRingWrapsAndKeepsEachSuccessor) {
   ReplayBuffer rb(1, 1, 1, 5);
   // Four whole episodes of 2 slots: transitions 0..7 with obs = id, done on odd ids.
