@@ -21,13 +21,16 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "test_util.h"
 #include "transport/check.h"
 #include "transport/endpoint.h"
 #include "transport/entity.h"
+#include "transport/ownership.h"
 #include "transport/qos.h"
+#include "transport/run_member.h"
 #include "transport/sequence.h"
 #include "transport/validate.h"
 
@@ -545,28 +548,13 @@ TEST_F(TransportTest, LanProfileNeedsTheInterfaceVariable) {
   unsetenv("UAVMEC_DDS_INTERFACE");
 }
 
-TEST_F(TransportTest, UnicastPeersTemplateOnceFilledInWorks) {
-  // What a user does with the template: put the real peer addresses in (here: this host).
-  std::ifstream in(std::string(UAVMEC_SOURCE_DIR) + "/deploy/dds/unicast_peers.xml");
-  ASSERT_TRUE(in.good());
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  std::string filled = buffer.str();
-  for (size_t at = filled.find("192.0.2."); at != std::string::npos;
-       at = filled.find("192.0.2.", at)) {
-    size_t end = at + 8;
-    while (end < filled.size() && std::isdigit(static_cast<unsigned char>(filled[end]))) ++end;
-    if (end == at + 8) {  // "192.0.2.x" in the prose
-      at = end;
-      continue;
-    }
-    filled.replace(at, end - at, "127.0.0.1");
-  }
-  ASSERT_NE(filled, buffer.str());
-  const std::string path = "/tmp/uavmec_unicast_peers_" + std::to_string(getpid()) + ".xml";
-  std::ofstream(path) << filled;
-  setenv("CYCLONEDDS_URI", ("file://" + path).c_str(), 1);
+TEST_F(TransportTest, UnicastPeersProfileTakesItsPeersFromTheEnvironment) {
+  // What a user does: name the interface and list the run's hosts (here: this host, twice, as a
+  // comma-separated list, which Cyclone splits); the profile file itself is not edited.
+  setenv("CYCLONEDDS_URI",
+         ("file://" + std::string(UAVMEC_SOURCE_DIR) + "/deploy/dds/unicast_peers.xml").c_str(), 1);
   setenv("UAVMEC_DDS_INTERFACE", "lo", 1);
+  setenv("UAVMEC_DDS_PEERS", "127.0.0.1,127.0.0.1", 1);
   {
     RunSession a(RunName(), TestDomain());
     RunSession b(RunName(), TestDomain());
@@ -574,8 +562,177 @@ TEST_F(TransportTest, UnicastPeersTemplateOnceFilledInWorks) {
     Reader<uavmec_WorkerStatus> reader(b.subscriber());
     EXPECT_TRUE(writer.WaitForMatch(kMatchTimeout));
   }
+  // Without the peer list the profile refuses to start, rather than discovering nothing.
+  unsetenv("UAVMEC_DDS_PEERS");
+  EXPECT_THROW(Participant participant(TestDomain()), std::exception);
   unsetenv("UAVMEC_DDS_INTERFACE");
-  std::remove(path.c_str());
+}
+
+// Writes a UavState of (group 0, uav 1) tagged by `slot` and takes it on `reader`; returns the
+// writer's handle as the sample info names it (0 if nothing came).
+dds_instance_handle_t HeardFrom(Writer<uavmec_UavState>& writer, Reader<uavmec_UavState>& reader,
+                                uint32_t slot) {
+  const std::vector<double> positions = {1, 2};
+  uavmec_UavState state{};
+  state.uav = 1;
+  state.slot = slot;
+  state.replicas = 1;
+  BindSequence(&state.positions, positions, uavmec_kMaxPositionFloats, "positions");
+  writer.Write(state);
+  dds_instance_handle_t handle = 0;
+  if (!reader.WaitForData(kDataTimeout)) return 0;
+  reader.Take([&](const uavmec_UavState& s, const dds_sample_info_t& info) {
+    EXPECT_EQ(s.slot, slot);
+    handle = info.publication_handle;
+  });
+  return handle;
+}
+
+TEST_F(TransportTest, WriterOwnershipPassesOnlyWhenTheOwnerIsUnmatched) {
+  const std::string run = RunName();
+  RunSession reading(run, TestDomain()), a_side(run, TestDomain()), b_side(run, TestDomain());
+  Reader<uavmec_UavState> reader(reading.subscriber());
+  auto a = std::make_unique<Writer<uavmec_UavState>>(a_side.publisher());
+  Writer<uavmec_UavState> b(b_side.publisher());
+  ASSERT_TRUE(reader.WaitForMatch(kMatchTimeout, 2));
+  ASSERT_TRUE(a->WaitForMatch(kMatchTimeout));
+  ASSERT_TRUE(b.WaitForMatch(kMatchTimeout));
+
+  using Key = std::pair<uint32_t, uint32_t>;
+  const Key key{0, 1};
+  WriterOwnership<Key> owners;
+  const dds_instance_handle_t ha = HeardFrom(*a, reader, 1);
+  ASSERT_NE(ha, 0u);
+  EXPECT_TRUE(MatchedTo(reader.handle(), ha));
+  EXPECT_EQ(owners.Check(key, ha, reader.handle()), Ownership::kOwner);  // the first heard
+  EXPECT_EQ(owners.Check(key, ha, reader.handle()), Ownership::kOwner);
+  const dds_instance_handle_t hb = HeardFrom(b, reader, 2);
+  ASSERT_NE(hb, 0u);
+  ASSERT_NE(hb, ha);
+  EXPECT_EQ(owners.Check(key, hb, reader.handle()), Ownership::kImpostor);
+  EXPECT_EQ(owners.Check(key, hb, reader.handle()), Ownership::kImpostor);
+  EXPECT_EQ(owners.Check(key, ha, reader.handle()), Ownership::kOwner);  // A keeps it
+  // Keys are owned one by one: B is the first writer heard for another one.
+  EXPECT_EQ(owners.Check(Key{0, 2}, hb, reader.handle()), Ownership::kOwner);
+
+  a.reset();  // a clean delete unmatches at once, no lease to wait for
+  ASSERT_TRUE(internal::PollUntil([&] { return MatchedTo(reader.handle(), ha) ? 0u : 1u; }, 1,
+                                  kMatchTimeout));
+  EXPECT_TRUE(MatchedTo(reader.handle(), hb));
+  EXPECT_EQ(owners.Check(key, hb, reader.handle()), Ownership::kTakeover);
+  EXPECT_EQ(owners.Check(key, hb, reader.handle()), Ownership::kOwner);
+
+  // B owns the key now: a newcomer is the impostor while B is matched.
+  RunSession c_side(run, TestDomain());
+  Writer<uavmec_UavState> c(c_side.publisher());
+  ASSERT_TRUE(c.WaitForMatch(kMatchTimeout));
+  const dds_instance_handle_t hc = HeardFrom(c, reader, 3);
+  ASSERT_NE(hc, 0u);
+  EXPECT_EQ(owners.Check(key, hc, reader.handle()), Ownership::kImpostor);
+  EXPECT_EQ(owners.Check(key, hb, reader.handle()), Ownership::kOwner);
+}
+
+// MatchedTo asks again with more room when more writers are matched than its first 16 slots.
+TEST_F(TransportTest, MatchedToSeesEveryOneOfManyWriters) {
+  const std::string run = RunName();
+  RunSession reading(run, TestDomain()), writing(run, TestDomain());
+  Reader<uavmec_UavState> reader(reading.subscriber());
+  std::vector<Writer<uavmec_UavState>> writers;
+  writers.reserve(20);
+  for (int i = 0; i < 20; ++i) writers.emplace_back(writing.publisher());
+  ASSERT_TRUE(reader.WaitForMatch(kMatchTimeout, 20));
+  for (const auto& w : writers) {
+    dds_instance_handle_t h = 0;
+    ASSERT_EQ(dds_get_instance_handle(w.handle(), &h), DDS_RETCODE_OK);
+    EXPECT_TRUE(MatchedTo(reader.handle(), h));
+  }
+  EXPECT_FALSE(MatchedTo(reader.handle(), 12345));
+}
+
+uavmec_LearnerStatus StatusOf(const char* process_id, uint64_t incarnation, bool finished,
+                              int64_t waiting_batch, const std::vector<uint32_t>& missing) {
+  uavmec_LearnerStatus s{};
+  std::snprintf(s.process_id, sizeof(s.process_id), "%s", process_id);
+  s.incarnation = incarnation;
+  s.finished = finished;
+  s.waiting_batch = waiting_batch;
+  BindSequence(&s.missing, missing, uavmec_kMaxSenders, "missing");
+  return s;
+}
+
+// Status is best-effort: writes `status` every 20 ms and polls `watches` until `done`.
+template <typename Done>
+bool WriteUntil(Writer<uavmec_LearnerStatus>& writer, const uavmec_LearnerStatus& status,
+                const std::vector<LearnerWatch*>& watches, Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::chrono::steady_clock::now() < deadline) {
+    writer.Write(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    for (LearnerWatch* w : watches) w->Poll();
+    if (done()) return true;
+  }
+  return false;
+}
+
+TEST_F(TransportTest, LearnerWatchCountsOnlyTheFollowedIncarnation) {
+  const std::string run = RunName();
+  RunSession watching(run, TestDomain()), old_side(run, TestDomain()), new_side(run, TestDomain());
+  LearnerWatch watch(watching), everyone(watching);  // `everyone` never follows one
+  Writer<uavmec_LearnerStatus> old_learner(old_side.publisher()), new_learner(new_side.publisher());
+  ASSERT_TRUE(old_learner.WaitForMatch(kMatchTimeout, 2));
+  ASSERT_TRUE(new_learner.WaitForMatch(kMatchTimeout, 2));
+  watch.Follow(7);
+  EXPECT_EQ(watch.followed(), 7u);
+
+  // Incarnation 9 says it finished and waits for sender 6 of batch 3: not the followed one's word.
+  const std::vector<uint32_t> nine_missing = {6};
+  const uavmec_LearnerStatus nine = StatusOf("learner@a:9", 9, true, 3, nine_missing);
+  ASSERT_TRUE(WriteUntil(old_learner, nine, {&watch, &everyone},
+                         [&] { return watch.Alive(9) && everyone.Alive(9); }));
+  EXPECT_FALSE(watch.finished());
+  EXPECT_EQ(watch.waiting_batch(), -1);
+  EXPECT_FALSE(watch.Missing(1, 2, 4));
+  EXPECT_FALSE(watch.Alive(7));      // not heard yet
+  EXPECT_FALSE(watch.Alive(12345));  // never heard
+  // Before any Follow, every learner's status counts.
+  EXPECT_TRUE(everyone.finished());
+  EXPECT_EQ(everyone.waiting_batch(), 3);
+  EXPECT_TRUE(everyone.Missing(1, 2, 4));
+
+  // Senders are group * num_uavs + uav: 6 = (1, 2) of 4 UAVs = (3, 0) of 2; 3 = (0, 3) of 4.
+  const std::vector<uint32_t> seven_missing = {6, 3};
+  uavmec_LearnerStatus seven = StatusOf("learner@b:7", 7, false, 2, seven_missing);
+  ASSERT_TRUE(WriteUntil(new_learner, seven, {&watch}, [&] { return watch.waiting_batch() == 2; }));
+  EXPECT_TRUE(watch.Alive(7));
+  EXPECT_TRUE(watch.Alive(9));
+  EXPECT_FALSE(watch.finished());
+  EXPECT_TRUE(watch.Missing(1, 2, 4));
+  EXPECT_TRUE(watch.Missing(0, 3, 4));
+  EXPECT_TRUE(watch.Missing(3, 0, 2));
+  EXPECT_FALSE(watch.Missing(2, 1, 4));  // 9
+  EXPECT_FALSE(watch.Missing(0, 2, 4));  // 2
+  EXPECT_FALSE(watch.Missing(1, 3, 4));  // 7
+  EXPECT_FALSE(watch.Missing(0, 1, 2));  // 1
+
+  // More of 9's statuses while 7 is followed still say nothing about 7's run.
+  ASSERT_TRUE(WriteUntil(old_learner, nine, {&watch}, [&] { return true; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  watch.Poll();
+  EXPECT_FALSE(watch.finished());
+  EXPECT_EQ(watch.waiting_batch(), 2);
+
+  seven.finished = true;
+  ASSERT_TRUE(WriteUntil(new_learner, seven, {&watch}, [&] { return watch.finished(); }));
+
+  // Following another incarnation forgets the first one's word until the new one speaks.
+  watch.Follow(9);
+  EXPECT_FALSE(watch.finished());
+  EXPECT_EQ(watch.waiting_batch(), -1);
+  EXPECT_FALSE(watch.Missing(1, 2, 4));
+  ASSERT_TRUE(WriteUntil(old_learner, nine, {&watch}, [&] { return watch.finished(); }));
+  EXPECT_EQ(watch.waiting_batch(), 3);
+  EXPECT_TRUE(watch.Missing(3, 0, 2));
+  EXPECT_FALSE(watch.Missing(0, 3, 4));
 }
 
 }  // namespace
