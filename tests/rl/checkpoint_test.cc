@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "rl/checkpoint_io.h"
 #include "rl/checkpoint_state.h"
@@ -190,6 +194,45 @@ TEST_F(CheckpointTest, AFailedWriteLeavesThePreviousCheckpointIntact) {
   WriteCheckpointFile(path_, core.ToCheckpoint());  // replaces atomically
   EXPECT_NE(ReadBytes(), before);
   EXPECT_EQ(ReadCheckpointFile(path_).version(), 1);
+}
+
+// A writer killed mid-write leaves "<path>.tmp.<pid>"; only a dead process's temp file is stale.
+TEST(CheckpointTemps, RemovesOnlyTheTempFilesOfProcessesThatAreGone) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("uavmec_ckpt_temps_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // A pid that certainly ran and exited: a child reaped before its file is looked at.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) _exit(0);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  const std::string dead = std::to_string(child), alive = std::to_string(getpid());
+
+  const std::vector<std::string> names = {
+      "latest.ckpt",
+      "latest.ckpt.tmp." + dead,           // stale: removed
+      "latest.ckpt.tmp." + alive,          // a live writer's: kept
+      "latest.ckpt.tmp.abc",               // not a pid
+      "latest.ckpt.tmp." + dead + ".old",  // not a pid either
+      "latest.ckpt.tmp.",                  // no pid
+      "latest.ckpt.tmp.-" + dead,          // kill(-pid) would ask about a process group
+      "other.ckpt.tmp." + dead,            // another checkpoint's
+      "other.tmp.1",
+  };
+  for (const auto& n : names) std::ofstream(dir / n) << "x";
+
+  const std::vector<std::string> removed =
+      RemoveStaleCheckpointTemps((dir / "latest.ckpt").string());
+  EXPECT_EQ(removed, std::vector<std::string>{(dir / ("latest.ckpt.tmp." + dead)).string()});
+  for (const auto& n : names) {
+    EXPECT_EQ(fs::exists(dir / n), n != "latest.ckpt.tmp." + dead) << n;
+  }
+  // Nothing stale is left: a second pass removes nothing.
+  EXPECT_TRUE(RemoveStaleCheckpointTemps((dir / "latest.ckpt").string()).empty());
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "test_util.h"
@@ -222,6 +223,108 @@ TEST(ValidateTest, ExpertSamplesChecks) {
   EXPECT_TRUE(Mentions(CheckExpertSamples(e, dims), "obs: length 10, expected 15"));
   e.count = 0;
   EXPECT_TRUE(Mentions(CheckExpertSamples(e, dims), "count"));
+}
+
+// The counts come from RunInfo; SmallDims' actors have 68 flight and 75 alloc parameters.
+TEST(ValidateTest, PolicyWeightsMustHaveRunInfosParameterCounts) {
+  const WeightsData data(SmallDims(), 0, 1);
+  ASSERT_EQ(data.flight_params.size(), 68u);
+  ASSERT_EQ(data.alloc_params.size(), 75u);
+  RunDims dims = SmallDims();
+  dims.flight_params = 69;
+  SampleCheck c = CheckPolicyWeights(data.sample, dims);
+  EXPECT_EQ(c.cause(), RejectCause::kDims);
+  EXPECT_EQ(c.message(), "flight_params: length 68, expected 69");
+  dims = SmallDims();
+  dims.alloc_params = 74;
+  c = CheckPolicyWeights(data.sample, dims);
+  EXPECT_EQ(c.cause(), RejectCause::kDims);
+  EXPECT_EQ(c.message(), "alloc_params: length 75, expected 74");
+  // The two counts are not interchangeable.
+  dims = SmallDims();
+  std::swap(dims.flight_params, dims.alloc_params);
+  EXPECT_TRUE(Mentions(CheckPolicyWeights(data.sample, dims), "flight_params"));
+}
+
+TEST(ValidateTest, RunInfoNeedsParameterCountsAndGroups) {
+  uavmec_RunInfo info{};
+  info.protocol_version = uavmec_kProtocolVersion;
+  info.num_uavs = 4;
+  info.obs_dim = 82;
+  info.flight_dim = 2;
+  info.alloc_dim = 5;
+  info.slots = 30;
+  info.replicas = 16;
+  info.groups = 1;
+  info.flight_params = 9794;
+  info.alloc_params = 9797;
+  ASSERT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
+
+  uavmec_RunInfo no_flight = info;
+  no_flight.flight_params = 0;
+  EXPECT_EQ(CheckRunInfo(no_flight).cause(), RejectCause::kDims);
+  EXPECT_EQ(CheckRunInfo(no_flight).message(), "flight_params: 0 outside [1, 1048576]");
+  uavmec_RunInfo huge = info;
+  huge.alloc_params = uavmec_kMaxActorParams + 1;
+  EXPECT_EQ(CheckRunInfo(huge).message(), "alloc_params: 1048577 outside [1, 1048576]");
+  huge.alloc_params = uavmec_kMaxActorParams;
+  EXPECT_TRUE(CheckRunInfo(huge).ok());
+  uavmec_RunInfo no_groups = info;
+  no_groups.groups = 0;
+  EXPECT_EQ(CheckRunInfo(no_groups).cause(), RejectCause::kDims);
+  EXPECT_EQ(CheckRunInfo(no_groups).message(), "groups: 0 outside [1, 64]");
+}
+
+// Sub-area [0, 100] x [200, 300]; replica r's position is (x, y) at positions[2r], [2r + 1].
+TEST(ValidateTest, UavStateInsideItsBoxEdgesIncluded) {
+  const Box box{0, 100, 200, 300};
+  std::vector<double> positions = {0, 200, 100, 300, 50, 250};  // two corners and the middle
+  uavmec_UavState s{};
+  s.uav = 1;
+  s.replicas = 3;
+  s.slot = 2;
+  // Rebinds after each change, so that the sample never points at storage a resize freed.
+  auto set = [&](std::vector<double> p) {
+    positions = std::move(p);
+    BindSequence(&s.positions, positions, uavmec_kMaxPositionFloats, "positions");
+  };
+  set(positions);
+  SampleCheck c = CheckUavState(s, SmallDims(), box);
+  EXPECT_TRUE(c.ok()) << c.message();
+  set({100, 200, 0, 300, 0, 200});  // the other two corners
+  EXPECT_TRUE(CheckUavState(s, SmallDims(), box).ok());
+
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Outside {
+    int index;  // into positions
+    double value;
+    const char* replica;
+  };
+  // Each side just outside, one float step beyond the edge, on another replica each time.
+  for (const Outside& o : {Outside{0, std::nextafter(0.0, -inf), "replica 0"},
+                           Outside{2, std::nextafter(100.0, inf), "replica 1"},
+                           Outside{5, std::nextafter(200.0, -inf), "replica 2"},
+                           Outside{3, std::nextafter(300.0, inf), "replica 1"}}) {
+    std::vector<double> p = {0, 200, 100, 300, 50, 250};
+    p[o.index] = o.value;
+    set(p);
+    c = CheckUavState(s, SmallDims(), box);
+    EXPECT_EQ(c.cause(), RejectCause::kRange) << o.index;
+    EXPECT_EQ(c.message().rfind("positions: ", 0), 0u) << c.message();
+    EXPECT_TRUE(Mentions(c, o.replica)) << c.message();
+    EXPECT_TRUE(Mentions(c, "outside its sub-area")) << c.message();
+  }
+
+  set({0, 200, 100, 300, 50, std::numeric_limits<double>::quiet_NaN()});
+  c = CheckUavState(s, SmallDims(), box);
+  EXPECT_FALSE(c.ok());
+  EXPECT_EQ(c.cause(), RejectCause::kNonFinite) << c.message();
+  // The box check comes after the plain one: a wrong slot is still named as such.
+  set({0, 200, 100, 300, 50, 250});
+  s.slot = 5;
+  c = CheckUavState(s, SmallDims(), box);
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "slot")) << c.message();
 }
 
 }  // namespace
