@@ -78,7 +78,7 @@ void Dppoil::ShapeRewards(int agent_index, PpoAgent& agent, const TrainingProgre
   double alpha = 0, intrinsic = 0;
   // Without expert pairs (a learner started before its expert generator) it is plain PPO.
   if (expert.size() > 0) {
-    d = disc.Train(agent.obs_normalized(), agent.flight(), agent.alloc(), expert,
+    d = disc.Train(agent.raw_obs(), agent.obs_normalized(), agent.flight(), agent.alloc(), expert,
                    agent.actor().obs_norm(), agent.rng());
     alpha = Alpha(progress.episodes, progress.total_episodes);
     if (alpha > 0) intrinsic = disc.AddIntrinsicReward(alpha, &agent.reward());

@@ -1,7 +1,9 @@
 #include "rl/gail.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include "rl/actor.h"
 #include "rl/losses.h"
@@ -10,9 +12,41 @@
 namespace uavmec::rl {
 
 double IntrinsicReward(double logit, config::IntrinsicRewardForm form, double clip) {
-  // log D = log sigmoid(l); -log(1 - D) = -log sigmoid(-l).
-  return form == config::REWARD_LOG_D ? std::max(LogSigmoid(logit), clip)
-                                      : std::min(-LogSigmoid(-logit), -clip);
+  // log D = log sigmoid(l); -log(1 - D) = -log sigmoid(-l); log D - log(1 - D) = l.
+  switch (form) {
+    case config::REWARD_LOG_D:
+      return std::max(LogSigmoid(logit), clip);
+    case config::REWARD_LOGIT:
+      return std::clamp(logit, clip, -clip);
+    default:
+      return std::min(-LogSigmoid(-logit), -clip);
+  }
+}
+
+int ConnectedCount(const float* raw_obs, int observed_sds, int max_served) {
+  const int shown = std::min(observed_sds, max_served);
+  int k = 0;
+  while (k < shown && raw_obs[3 + 7 * k + 5] > 0.5f) ++k;
+  return k;
+}
+
+void MaskUnusedAlloc(const Eigen::MatrixXf& raw_obs, int observed_sds,
+                     Eigen::Ref<Eigen::MatrixXf> alloc) {
+  const int slots = static_cast<int>(alloc.rows()) - 1;
+  for (int i = 0; i < alloc.cols(); ++i) {
+    const int c = ConnectedCount(raw_obs.col(i).data(), observed_sds, slots);
+    alloc.col(i).tail(slots + 1 - c).setZero();
+  }
+}
+
+void StandardizeToScale(double scale, std::vector<double>* r) {
+  const double n = static_cast<double>(r->size());
+  if (r->empty()) return;
+  double mean = 0, var = 0;
+  for (double x : *r) mean += x / n;
+  for (double x : *r) var += (x - mean) * (x - mean) / n;
+  const double sd = std::sqrt(var);
+  for (double& x : *r) x = sd > 1e-12 ? (x - mean) / sd * scale : 0.0;
 }
 
 GailDiscriminator::GailDiscriminator(const config::RunConfig& config, int obs_dim, int alloc_dim,
@@ -20,13 +54,21 @@ GailDiscriminator::GailDiscriminator(const config::RunConfig& config, int obs_di
     : config_(config),
       obs_dim_(obs_dim),
       alloc_dim_(alloc_dim),
+      observed_sds_(config.scenario().observed_sds()),
       mlp_(LayerSizes(obs_dim + kFlightDim + alloc_dim, config.network().hidden(),
                       config.network().layers(), 1)),
       adam_(mlp_.num_params(), AdamFrom(config.network())) {
   mlp_.InitOrthogonal(rng, 1.0);
+  // Connected SDs beyond the observed ones would have no flag to count.
+  if (config.gail().mask_unused_alloc() &&
+      config.scenario().observed_sds() < config.scenario().max_served()) {
+    throw std::invalid_argument(
+        "gail.mask_unused_alloc needs scenario.observed_sds >= scenario.max_served");
+  }
 }
 
-DiscriminatorFigures GailDiscriminator::Train(const Eigen::MatrixXf& obs_n,
+DiscriminatorFigures GailDiscriminator::Train(const Eigen::MatrixXf& raw_obs,
+                                              const Eigen::MatrixXf& obs_n,
                                               const Eigen::MatrixXf& flight,
                                               const Eigen::MatrixXf& alloc,
                                               const ExpertBuffer& expert,
@@ -45,6 +87,10 @@ DiscriminatorFigures GailDiscriminator::Train(const Eigen::MatrixXf& obs_n,
   expert_in_.topRows(obs_dim_) = expert_obs_n_;
   expert_in_.middleRows(obs_dim_, kFlightDim) = expert_flight_;
   expert_in_.bottomRows(alloc_dim_) = expert_alloc_;
+  if (config_.gail().mask_unused_alloc()) {
+    MaskUnusedAlloc(raw_obs, observed_sds_, agent_in_.bottomRows(alloc_dim_));
+    MaskUnusedAlloc(expert_obs_, observed_sds_, expert_in_.bottomRows(alloc_dim_));
+  }
 
   const config::Gail& g = config_.gail();
   // Skipping the step while D is already this accurate keeps r_I off its clip.
@@ -107,13 +153,28 @@ DiscriminatorFigures GailDiscriminator::Train(const Eigen::MatrixXf& obs_n,
 double GailDiscriminator::AddIntrinsicReward(double alpha, Eigen::RowVectorXf* reward) {
   const auto logits = mlp_.Forward(agent_in_);
   const double clip = config_.gail().reward_clip();
+  const double fraction = config_.gail().intrinsic_fraction();
   const int n = static_cast<int>(reward->size());
   double sum = 0;
-  for (int i = 0; i < n; ++i) {
-    const double r_i = IntrinsicReward(logits(0, i), config_.gail().reward_form(), clip);
-    sum += r_i;
-    (*reward)[i] += static_cast<float>(alpha * r_i);
+  if (fraction <= 0) {
+    for (int i = 0; i < n; ++i) {
+      const double r_i = IntrinsicReward(logits(0, i), config_.gail().reward_form(), clip);
+      sum += r_i;
+      (*reward)[i] += static_cast<float>(alpha * r_i);
+    }
+    return sum / n;
   }
+  // Scaled against this batch's extrinsic reward (all reward holds before shaping), so alpha is
+  // a stated share of it rather than whatever log D's spread happens to be.
+  double extrinsic = 0;
+  r_i_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    extrinsic += std::abs((*reward)[i]) / n;
+    r_i_[i] = IntrinsicReward(logits(0, i), config_.gail().reward_form(), clip);
+    sum += r_i_[i];
+  }
+  StandardizeToScale(fraction * extrinsic, &r_i_);
+  for (int i = 0; i < n; ++i) (*reward)[i] += static_cast<float>(alpha * r_i_[i]);
   return sum / n;
 }
 

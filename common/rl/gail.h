@@ -24,8 +24,22 @@
 namespace uavmec::rl {
 
 // r_I of one agent pair from the discriminator's logit l (D = sigmoid(l), the probability of
-// "expert"): log D clipped below at `clip` (REWARD_LOG_D), or -log(1 - D) clipped above at -clip.
+// "expert"): log D clipped below at `clip` (REWARD_LOG_D), -log(1 - D) clipped above at -clip,
+// or log D - log(1 - D) = l clipped to [clip, -clip] (REWARD_LOGIT).
 double IntrinsicReward(double logit, config::IntrinsicRewardForm form, double clip);
+
+// The connected count of one raw observation: the leading run of set connected flags among the
+// observed SDs (docs/model.md section 5: SD k's flag is row 3 + 7k + 5), at most `max_served`.
+int ConnectedCount(const float* raw_obs, int observed_sds, int max_served);
+
+// gail.mask_unused_alloc: zeroes, per column, the allocation components (S slots, then idle) at
+// and beyond that column's connected count, idle included.
+void MaskUnusedAlloc(const Eigen::MatrixXf& raw_obs, int observed_sds,
+                     Eigen::Ref<Eigen::MatrixXf> alloc);
+
+// gail.intrinsic_fraction: r <- (r - mean r) / std r * scale (population std; a constant r,
+// which carries no preference, becomes 0).
+void StandardizeToScale(double scale, std::vector<double>* r);
 
 struct DiscriminatorFigures {
   double loss = 0, accuracy = 0, expert_d = 0, agent_d = 0;
@@ -40,10 +54,12 @@ class GailDiscriminator {
   // One training pass on the agent's batch (normalised observations, raw flight samples, alloc
   // samples; one column per agent step) against as many expert pairs drawn from `expert`, whose
   // observations go through the policy's normaliser `norm`. Draws from `rng`.
-  DiscriminatorFigures Train(const Eigen::MatrixXf& obs_n, const Eigen::MatrixXf& flight,
-                             const Eigen::MatrixXf& alloc, const ExpertBuffer& expert,
-                             const nn::RunningMeanStd& norm, Rng& rng);
-  // reward += alpha r_I on the pairs of the last Train; returns the mean r_I.
+  // `raw_obs` (the same steps before normalisation) only feeds gail.mask_unused_alloc.
+  DiscriminatorFigures Train(const Eigen::MatrixXf& raw_obs, const Eigen::MatrixXf& obs_n,
+                             const Eigen::MatrixXf& flight, const Eigen::MatrixXf& alloc,
+                             const ExpertBuffer& expert, const nn::RunningMeanStd& norm, Rng& rng);
+  // reward += alpha r_I on the pairs of the last Train (r_I normalised against the reward's own
+  // r_E when gail.intrinsic_fraction > 0); returns the mean r_I before normalisation.
   double AddIntrinsicReward(double alpha, Eigen::RowVectorXf* reward);
 
   NetworkState Network() { return {"discriminator", &mlp_, &adam_}; }
@@ -51,13 +67,14 @@ class GailDiscriminator {
 
  private:
   config::RunConfig config_;
-  int obs_dim_, alloc_dim_;
+  int obs_dim_, alloc_dim_, observed_sds_;
   nn::Mlp<float> mlp_;
   nn::Adam<float> adam_;
   Eigen::MatrixXf agent_in_, expert_in_, expert_obs_, expert_flight_, expert_alloc_, expert_obs_n_,
       mb_pairs_, mb_interpolates_;
   Eigen::RowVectorXf mb_logits_, mb_dexpert_, mb_dagent_, mb_dlogits_;
   std::vector<int> perm_;
+  std::vector<double> r_i_;
 };
 
 }  // namespace uavmec::rl
