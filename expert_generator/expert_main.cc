@@ -65,12 +65,9 @@ int RunExpert(const Options& o) {
   spdlog::info("uavmec_expert: run '{}' domain {}", o.run, o.domain);
   // The learner's E, groups and sync mode and lag: the expert's episodes do not depend on them (a
   // batch size only groups the same episodes), so they are not this process's to disagree with.
-  auto with_learners_choices = [cfg](const uavmec_RunInfo& info) {
-    config::RunConfig c = cfg;
+  auto with_learners_choices = [&cfg](const uavmec_RunInfo& info) {
+    config::RunConfig c = transport::WithLearnersChoices(cfg, info);
     c.mutable_run()->set_replicas(static_cast<int>(info.replicas));
-    c.mutable_run()->set_groups(static_cast<int>(info.groups));
-    c.mutable_run()->set_sync(info.sync_mode);
-    c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
     return c;
   };
   const auto info = uavmec::transport::WaitForRunInfo(

@@ -234,7 +234,8 @@ class DdsLearner {
   void TakeOtherStatus() {
     other_status_reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
       if (s.incarnation == incarnation_ || s.finished) return;
-      others_[std::string(s.process_id) + " (incarnation " + Hex(s.incarnation) + ")"] = s.version;
+      others_[std::string(s.process_id) + " (incarnation " +
+              transport::IncarnationText(s.incarnation) + ")"] = s.version;
     });
   }
 
@@ -251,12 +252,6 @@ class DdsLearner {
     }
   }
 
-  static std::string Hex(std::uint64_t x) {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
-    return buf;
-  }
-
   // What the run saw, for people and for the integration tests: versions, acceptance per sender,
   // gaps and drops by cause, whether it stayed reproducible.
   void WriteSummary(bool finished, bool stalled = false) {
@@ -264,7 +259,10 @@ class DdsLearner {
     j.BeginObject().Key("finished").Bool(finished);
     j.Key("stalled").Bool(stalled);
     if (stalled) j.Key("waiting_for").Str(WaitingFor());
-    j.Key("incarnation").Str(Hex(incarnation_)).Key("resumed_version").Int(resumed_version_);
+    j.Key("incarnation")
+        .Str(transport::IncarnationText(incarnation_))
+        .Key("resumed_version")
+        .Int(resumed_version_);
     j.Key("episodes").Int(core_.episodes()).Key("version").Int(core_.min_version());
     j.Key("updates").Int(core_.updates()).Key("accepted").Int(accepted_);
     j.Key("fragment_gaps").Int(gaps_).Key("expert_samples").Int(expert_received_);

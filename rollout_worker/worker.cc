@@ -58,12 +58,6 @@ int64_t NowNs() {
 
 dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
 
-std::string Hex(uint64_t x) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
-  return buf;
-}
-
 }  // namespace
 
 namespace {
@@ -318,9 +312,9 @@ class Worker {
         why = transport::ConfigMismatch(cfg_, info);
       }
       if (!why.empty()) {
-        LogOnce("runinfo " + Hex(info.incarnation), "ignoring the RunInfo of learner " +
-                                                        std::string(info.learner_id) + " (" +
-                                                        Hex(info.incarnation) + "): " + why);
+        LogOnce("runinfo " + transport::IncarnationText(info.incarnation),
+                "ignoring the RunInfo of learner " + std::string(info.learner_id) + " (" +
+                    transport::IncarnationText(info.incarnation) + "): " + why);
         return;
       }
       learners_[info.incarnation] = LearnerOf(info);
@@ -353,7 +347,8 @@ class Worker {
         ++dropped_weights_;
         LogOnce("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
                                         " from a second writer claiming the learner " +
-                                        Hex(w.incarnation) + " while its own writer is there");
+                                        transport::IncarnationText(w.incarnation) +
+                                        " while its own writer is there");
         return;
       }
       received_.insert_or_assign(static_cast<int64_t>(w.version), transport::ToWeights(w));
@@ -372,7 +367,8 @@ class Worker {
       const auto learner = learners_.find(it->first);
       if (learner == learners_.end() || !watch_.Alive(it->first)) continue;
       Log("learner {} ({}) is gone; following learner {} ({}, {})", learners_[incarnation_].id,
-          Hex(incarnation_), learner->second.id, Hex(it->first),
+          transport::IncarnationText(incarnation_), learner->second.id,
+          transport::IncarnationText(it->first),
           learner->second.resumed_version >= 0 ? "resumed from its checkpoint at version " +
                                                      std::to_string(learner->second.resumed_version)
                                                : std::string("a fresh run"));
@@ -421,7 +417,7 @@ class Worker {
       SwitchLearnerIfGone();
       if (ImportNewest()) break;
       ThrowIfStopped();
-      ReportWait(since, "the first weights of learner " + Hex(incarnation_));
+      ReportWait(since, "the first weights of learner " + transport::IncarnationText(incarnation_));
       weights_reader_.WaitForData(kWaitSlice);
     }
     Log("weights version {} imported", version_);
@@ -499,8 +495,8 @@ class Worker {
       }
       ResendMissing();
       // The learner may be quiet (busy, cut off, restarting): waiting is the policy, not exiting.
-      ReportWait(since,
-                 "weights version " + std::to_string(version) + " of learner " + Hex(incarnation_));
+      ReportWait(since, "weights version " + std::to_string(version) + " of learner " +
+                            transport::IncarnationText(incarnation_));
       weights_reader_.WaitForData(kWaitSlice);
     }
   }
@@ -798,20 +794,11 @@ int RunWorker(const WorkerOptions& o) {
   transport::RunSession session(o.run, o.domain);
   spdlog::info("uavmec_worker: uav {} group {} replicas {} run '{}' domain {}", o.uav, o.group,
                cfg.run().replicas(), o.run, o.domain);
-  // Groups and the sync mode are the learner's to choose (its --groups / --async / --sync-lag):
-  // take them from RunInfo rather than fail on a config file that does not repeat them.
-  auto with_learners_choices = [cfg](const uavmec_RunInfo& info) {
-    config::RunConfig c = cfg;
-    c.mutable_run()->set_groups(static_cast<int>(info.groups));
-    c.mutable_run()->set_sync(info.sync_mode);
-    c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
-    return c;
-  };
   const auto info =
       WaitForRunInfo(session, o.run, o.domain, o.learner_timeout_s, [&](const uavmec_RunInfo& i) {
-        return transport::ConfigMismatch(with_learners_choices(i), i);
+        return transport::ConfigMismatch(transport::WithLearnersChoices(cfg, i), i);
       });
-  cfg = with_learners_choices(*info);
+  cfg = transport::WithLearnersChoices(cfg, *info);
   if (o.uav < 0 || static_cast<uint32_t>(o.uav) >= info->num_uavs) {
     throw ExitError(kExitConfigMismatch, "--uav " + std::to_string(o.uav) + " is not below the " +
                                              std::to_string(info->num_uavs) + " UAVs of the run");

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <set>
 
@@ -160,6 +161,20 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
     spdlog::warn("RunInfo names run '{}' in partition '{}'", info->run_id, run);
   }
   return info;
+}
+
+config::RunConfig WithLearnersChoices(const config::RunConfig& mine, const uavmec_RunInfo& info) {
+  config::RunConfig c = mine;
+  c.mutable_run()->set_groups(static_cast<int>(info.groups));
+  c.mutable_run()->set_sync(info.sync_mode);
+  c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
+  return c;
+}
+
+std::string IncarnationText(uint64_t incarnation) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(incarnation));
+  return buf;
 }
 
 config::RunConfig LearnerConfig(const uavmec_RunInfo& info) {

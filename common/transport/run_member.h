@@ -78,6 +78,13 @@ void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info);
 // The learner config inside a RunInfo (its config_text); throws config::ConfigError.
 config::RunConfig LearnerConfig(const uavmec_RunInfo& info);
 
+// `mine` with what only the learner chooses (its --groups, --async, --sync-lag) taken from
+// RunInfo, so that a config file that does not repeat them is not a mismatch.
+config::RunConfig WithLearnersChoices(const config::RunConfig& mine, const uavmec_RunInfo& info);
+
+// An incarnation as every process prints it: 16 hex digits.
+std::string IncarnationText(uint64_t incarnation);
+
 // The learners' LearnerStatus (best-effort, so read often). A process follows one learner
 // incarnation (Follow): finished, expert_full, the silence clock and the wait figures are that
 // learner's; others are remembered, with whether their status writer is alive.
