@@ -40,6 +40,8 @@ constexpr auto kOtherLearnerProbe = std::chrono::milliseconds(1500);
 // fragment_seqs remembered per sender: a worker re-sends its last batch or two when this
 // learner says it misses them, so a repeat is told apart by its seq, not by order.
 constexpr std::size_t kRecentSeqs = 32;
+// A learner that has not updated for this long publishes its current weights again.
+constexpr double kRepublishWeightsS = 2;
 
 // Duplicate and gap detection per sender. A restarted worker is a new DDS writer (it takes the
 // (group, uav) over once the old one is seen dead) and starts its fragment_seq again at 0.
@@ -104,7 +106,7 @@ class DdsLearner {
     for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
     Log("incarnation %016llx (%s)", static_cast<unsigned long long>(incarnation_),
         process_id_.c_str());
-    start_ = last_progress_ = last_wait_report_ = std::chrono::steady_clock::now();
+    start_ = last_progress_ = last_wait_report_ = last_weights_ = std::chrono::steady_clock::now();
     start_episodes_ = core_.episodes();
     auto last_status = start_;
     const std::int64_t total = cfg_.run().episodes();
@@ -122,6 +124,13 @@ class DdsLearner {
         last_status = now;
       }
       const double idle = SecondsSince(last_progress_);
+      // Weights that a worker lost (a sample pushed out of its reader's cache by a flood, a
+      // delivery lost over a cut) would leave it waiting forever: while nothing moves, the
+      // current version is published again (a worker ignores a version it already holds).
+      if (idle >= kRepublishWeightsS && SecondsSince(last_weights_) >= kRepublishWeightsS) {
+        for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
+        last_weights_ = now;
+      }
       if (idle >= transport::kWaitReportS &&
           SecondsSince(last_wait_report_) >= transport::kWaitReportS) {
         Log("waiting %.0f s for %s", idle, WaitingFor().c_str());
@@ -511,7 +520,8 @@ class DdsLearner {
   std::set<std::string> logged_;
   std::int64_t gaps_ = 0, accepted_ = 0, expert_received_ = 0, lag_sum_ = 0, lag_count_ = 0;
   std::int64_t start_episodes_ = 0;
-  std::chrono::steady_clock::time_point start_, last_print_, last_progress_, last_wait_report_;
+  std::chrono::steady_clock::time_point start_, last_print_, last_progress_, last_wait_report_,
+      last_weights_;
 };
 
 }  // namespace

@@ -95,7 +95,7 @@ Qos WeightsWriterQos() {
 }
 Qos WeightsReaderQos() {
   Qos q = LatestValueReader();
-  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kWeightsDepth);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kWeightsReaderDepth);
   return q;
 }
 

@@ -62,7 +62,11 @@ inline constexpr int32_t kWeightsDepth = 2;
 // keep-last kWeightsDepth, and no autodispose on unregister: a dead learner's last weights stay
 // readable (NOT_ALIVE_NO_WRITERS) instead of being disposed.
 Qos WeightsWriterQos();
-// Reliable, transient-local, keep-last kWeightsDepth.
+// The reader keeps more: it shares each uav's instance with whatever else writes it (a
+// stranger's samples, dropped by the worker after the take), which must not push the learner's
+// out of the cache before the worker takes them.
+inline constexpr int32_t kWeightsReaderDepth = 8;
+// Reliable, transient-local, keep-last kWeightsReaderDepth.
 Qos WeightsReaderQos();
 
 // Reliable, keep-all, at most kExpertWriterMaxSamples unacknowledged; a write blocks up to
