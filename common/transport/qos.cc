@@ -60,9 +60,9 @@ Qos Status() {
   return q;
 }
 
-Qos UavState(dds_duration_t deadline) {
+Qos UavState(dds_duration_t deadline, int32_t depth) {
   Qos q = Reliable();
-  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kUavStateDepth);
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);
   dds_qset_deadline(q.get(), deadline);
   return q;
@@ -115,8 +115,8 @@ Qos ExpertReaderQos() {
   return q;
 }
 
-Qos UavStateWriterQos(dds_duration_t deadline) { return UavState(deadline); }
-Qos UavStateReaderQos(dds_duration_t deadline) { return UavState(deadline); }
+Qos UavStateWriterQos(dds_duration_t deadline) { return UavState(deadline, kUavStateDepth); }
+Qos UavStateReaderQos(dds_duration_t deadline) { return UavState(deadline, kUavStateReaderDepth); }
 
 Qos RunInfoWriterQos() { return LatestValueWriter(); }
 Qos RunInfoReaderQos() { return LatestValueReader(); }

@@ -45,8 +45,11 @@ inline constexpr int32_t kTrajectoryReaderMaxSamples = 256;  // ~50 MB at the de
 // (back-pressure).
 inline constexpr int32_t kExpertWriterMaxSamples = 16;
 inline constexpr int32_t kExpertReaderMaxSamples = 64;
-// UavState: the lockstep needs the latest position and, at most, the one before it.
+// UavState: the lockstep needs the latest position and, at most, the one before it. The reader
+// keeps more, as the weights reader does (kWeightsReaderDepth): a peer's instance may also be
+// written by a stranger, whose samples must not push the peer's out before they are taken.
 inline constexpr int32_t kUavStateDepth = 2;
+inline constexpr int32_t kUavStateReaderDepth = 8;
 // A peer whose UavState is older than this raises requested_deadline_missed on the reader.
 inline constexpr dds_duration_t kUavStateDeadline = DDS_SECS(1);
 
@@ -75,8 +78,9 @@ Qos ExpertWriterQos();
 // Reliable, keep-all, at most kExpertReaderMaxSamples held.
 Qos ExpertReaderQos();
 
-// Reliable, keep-last kUavStateDepth, automatic liveliness kLivelinessLease, deadline `deadline`
-// (a writer's deadline must be <= its readers', so give both ends the same value).
+// Reliable, keep-last kUavStateDepth (the reader kUavStateReaderDepth), automatic liveliness
+// kLivelinessLease, deadline `deadline` (a writer's deadline must be <= its readers', so give both
+// ends the same value).
 Qos UavStateWriterQos(dds_duration_t deadline = kUavStateDeadline);
 Qos UavStateReaderQos(dds_duration_t deadline = kUavStateDeadline);
 
