@@ -436,12 +436,20 @@ TEST(QosTest, ProfilesCarryTheDesignedPolicies) {
                                           &max_instances, &max_per_instance));
   EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
   EXPECT_EQ(depth, 1);  // a late joiner gets the latest weights only
-  // ...but a live reader holds two versions, so a sync worker can take exactly the one it needs.
-  for (const Qos& q : {WeightsWriterQos(), WeightsReaderQos()}) {
-    ASSERT_TRUE(dds_qget_history(q.get(), &history, &depth));
-    EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
-    EXPECT_EQ(depth, 2);
-  }
+  // ...but the writer keeps two versions, so a sync worker can take exactly the one it needs, and
+  // the reader keeps eight, so that a stranger writing the same uav's instance cannot push the
+  // learner's newest weights out of the cache before the worker takes them.
+  ASSERT_TRUE(dds_qget_history(WeightsWriterQos().get(), &history, &depth));
+  EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
+  EXPECT_EQ(depth, 2);
+  ASSERT_TRUE(dds_qget_history(WeightsReaderQos().get(), &history, &depth));
+  EXPECT_EQ(history, DDS_HISTORY_KEEP_LAST);
+  EXPECT_EQ(depth, 8);
+  // The same for the peers' positions.
+  ASSERT_TRUE(dds_qget_history(UavStateWriterQos().get(), &history, &depth));
+  EXPECT_EQ(depth, 2);
+  ASSERT_TRUE(dds_qget_history(UavStateReaderQos().get(), &history, &depth));
+  EXPECT_EQ(depth, 8);
 
   const Qos trajectory = TrajectoryWriterQos();
   ASSERT_TRUE(dds_qget_history(trajectory.get(), &history, &depth));
