@@ -330,7 +330,6 @@ class Worker {
       if (w.uav != static_cast<uint32_t>(o_.uav)) return;
       const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
       if (!check.ok()) {
-        ++dropped_weights_;
         LogOnce(std::string("weights ") + RejectCauseName(check.cause()),
                 "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
         return;
@@ -344,7 +343,6 @@ class Worker {
       }
       if (weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
           Ownership::kImpostor) {
-        ++dropped_weights_;
         LogOnce("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
                                         " from a second writer claiming the learner " +
                                         transport::IncarnationText(w.incarnation) +
@@ -766,7 +764,7 @@ class Worker {
   // The followed learner's weights for this uav by version (the newest few).
   std::map<int64_t, rl::ActorWeights> received_;
   std::deque<Held> held_;
-  int64_t batches_played_ = 0, dropped_weights_ = 0;
+  int64_t batches_played_ = 0;
   std::string waiting_for_;
   int64_t next_status_ns_ = 0, next_wait_log_ns_ = 0;
   uint64_t fragment_seq_ = 0;

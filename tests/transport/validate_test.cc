@@ -141,7 +141,8 @@ TEST(ValidateTest, PolicyWeightsChecks) {
   EXPECT_TRUE(CheckPolicyWeights(other_kind.sample, deterministic).ok());
 }
 
-TEST(ValidateTest, RunInfoChecks) {
+// The paper scenario's RunInfo (N = 4, obs 82, S + 1 = 5, T = 30, E = 16, one group).
+uavmec_RunInfo ValidRunInfo() {
   uavmec_RunInfo info{};
   info.protocol_version = uavmec_kProtocolVersion;
   info.num_uavs = 4;
@@ -153,6 +154,11 @@ TEST(ValidateTest, RunInfoChecks) {
   info.groups = 1;
   info.flight_params = 9794;
   info.alloc_params = 9797;
+  return info;
+}
+
+TEST(ValidateTest, RunInfoChecks) {
+  const uavmec_RunInfo info = ValidRunInfo();
   EXPECT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
 
   // Workers check every PolicyWeights against these counts, so they must be real ones.
@@ -247,17 +253,7 @@ TEST(ValidateTest, PolicyWeightsMustHaveRunInfosParameterCounts) {
 }
 
 TEST(ValidateTest, RunInfoNeedsParameterCountsAndGroups) {
-  uavmec_RunInfo info{};
-  info.protocol_version = uavmec_kProtocolVersion;
-  info.num_uavs = 4;
-  info.obs_dim = 82;
-  info.flight_dim = 2;
-  info.alloc_dim = 5;
-  info.slots = 30;
-  info.replicas = 16;
-  info.groups = 1;
-  info.flight_params = 9794;
-  info.alloc_params = 9797;
+  const uavmec_RunInfo info = ValidRunInfo();
   ASSERT_TRUE(CheckRunInfo(info).ok()) << CheckRunInfo(info).message();
 
   uavmec_RunInfo no_flight = info;
