@@ -26,4 +26,10 @@ class DdsError : public std::runtime_error {
 // throws DdsError otherwise. `what` names the operation, e.g. "dds_create_reader(Trajectory)".
 dds_return_t Check(dds_return_t rc, std::string_view what);
 
+// As Check for dds_create_topic/reader/writer: a DDS_RETCODE_NOT_ALLOWED_BY_SECURITY (this
+// identity's permissions deny it) reads "not allowed by security: this identity's permissions do
+// not grant writing TOPIC (UAVMEC_DDS_IDENTITY=...)". `access` is "writing", "reading" or "using".
+dds_return_t CheckEndpoint(dds_return_t rc, std::string_view what, std::string_view access,
+                           std::string_view topic);
+
 }  // namespace uavmec::transport

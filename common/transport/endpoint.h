@@ -35,9 +35,10 @@ template <typename T>
 Entity CreateTopic(dds_entity_t participant) {
   // Creating a topic that the participant already has yields another handle to the same topic;
   // each endpoint owns its own, so endpoints can be destroyed in any order.
-  return Entity(Check(dds_create_topic(participant, TopicTraits<T>::Descriptor(),
-                                       TopicTraits<T>::kName, nullptr, nullptr),
-                      std::string("dds_create_topic(") + TopicTraits<T>::kName + ")"));
+  return Entity(CheckEndpoint(dds_create_topic(participant, TopicTraits<T>::Descriptor(),
+                                               TopicTraits<T>::kName, nullptr, nullptr),
+                              std::string("dds_create_topic(") + TopicTraits<T>::kName + ")",
+                              "using", TopicTraits<T>::kName));
 }
 
 // Polls `count()` until it reaches `target` or `timeout` passes. Polling (every 1 ms) rather than a
@@ -100,8 +101,10 @@ class Writer {
   // Throws DdsError (e.g. INCONSISTENT_POLICY for a contradictory QoS).
   explicit Writer(const Publisher& publisher, const Qos& qos = TopicTraits<T>::WriterQos())
       : topic_(internal::CreateTopic<T>(internal::ParticipantOf(publisher.handle()))),
-        writer_(Check(dds_create_writer(publisher.handle(), topic_.handle(), qos.get(), nullptr),
-                      std::string("dds_create_writer(") + TopicTraits<T>::kName + ")")),
+        writer_(CheckEndpoint(
+            dds_create_writer(publisher.handle(), topic_.handle(), qos.get(), nullptr),
+            std::string("dds_create_writer(") + TopicTraits<T>::kName + ")", "writing",
+            TopicTraits<T>::kName)),
         write_what_(std::string("dds_write(") + TopicTraits<T>::kName + ")") {}
 
   // Publishes `sample` (serialised before returning, so storage bound with BindSequence may go
@@ -149,8 +152,10 @@ class Reader {
   explicit Reader(const Subscriber& subscriber, const Qos& qos = TopicTraits<T>::ReaderQos())
       : participant_(internal::ParticipantOf(subscriber.handle())),
         topic_(internal::CreateTopic<T>(participant_)),
-        reader_(Check(dds_create_reader(subscriber.handle(), topic_.handle(), qos.get(), nullptr),
-                      std::string("dds_create_reader(") + TopicTraits<T>::kName + ")")),
+        reader_(CheckEndpoint(
+            dds_create_reader(subscriber.handle(), topic_.handle(), qos.get(), nullptr),
+            std::string("dds_create_reader(") + TopicTraits<T>::kName + ")", "reading",
+            TopicTraits<T>::kName)),
         condition_(Check(dds_create_readcondition(reader_.handle(), DDS_ANY_STATE),
                          "dds_create_readcondition")),
         waitset_(Check(dds_create_waitset(participant_), "dds_create_waitset")),

@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <mutex>
 
 #include "transport/check.h"
 #include "transport/qos.h"
@@ -33,10 +35,42 @@ void Entity::Reset() noexcept {
   handle_ = 0;
 }
 
+namespace {
+
+// Cyclone's own error lines while a participant is created, kept for the exception (a security
+// refusal comes back as a bare "Error"; only its log line says which check failed) and still
+// printed as Cyclone prints them.
+struct CycloneErrors {
+  std::mutex mutex;
+  std::string last;
+};
+
+void KeepCycloneError(void* user, const dds_log_data_t* data) {
+  // The message comes without Cyclone's header and, for these errors, without a newline.
+  std::string text(data->message, data->size);
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  std::fprintf(stderr, "%s\n", text.c_str());
+  if ((data->priority & (DDS_LC_ERROR | DDS_LC_FATAL)) == 0) return;
+  auto* errors = static_cast<CycloneErrors*>(user);
+  const std::lock_guard<std::mutex> lock(errors->mutex);
+  errors->last = std::move(text);
+}
+
+const char* EnvOr(const char* name, const char* otherwise) {
+  const char* v = std::getenv(name);
+  return v ? v : otherwise;
+}
+
+}  // namespace
+
 // Cyclone reports a refused profile setting only as a bare "Error" code (its own line on stderr
-// says which setting), so the exception names what an operator sets: the profile and the interface.
+// says which setting), so the exception names what an operator sets: the profile and the interface,
+// and under DDS Security the identity and the PKI, with Cyclone's words for the failed check.
 Participant::Participant(dds_domainid_t domain) {
+  CycloneErrors errors;
+  dds_set_log_sink(KeepCycloneError, &errors);
   const dds_entity_t handle = dds_create_participant(domain, nullptr, nullptr);
+  dds_set_log_sink(nullptr, nullptr);
   if (handle < 0) {
     const char* uri = std::getenv("CYCLONEDDS_URI");
     const char* iface = std::getenv("UAVMEC_DDS_INTERFACE");
@@ -46,6 +80,18 @@ Participant::Participant(dds_domainid_t domain) {
                        " with CYCLONEDDS_URI=" + (uri ? uri : "(unset: Cyclone's defaults)") +
                        " and UAVMEC_DDS_INTERFACE=" + (iface ? iface : "(unset)");
     if (iface && *iface && if_nametoindex(iface) == 0) what += " (no such interface on this host)";
+    const bool secure = (uri && std::string(uri).find("secure") != std::string::npos) ||
+                        std::getenv("UAVMEC_DDS_IDENTITY") || std::getenv("UAVMEC_DDS_PKI");
+    if (secure) {
+      what += std::string(": DDS security refused this participant: check UAVMEC_DDS_IDENTITY=") +
+              EnvOr("UAVMEC_DDS_IDENTITY", "(unset)") +
+              " (cert.pem signed by the identity CA of UAVMEC_DDS_PKI=" +
+              EnvOr("UAVMEC_DDS_PKI", "(unset)") +
+              ", not expired, not revoked in its crl.pem; key.pem its key; permissions.p7s "
+              "signed by its permissions CA, granting this certificate's subject this domain; "
+              "docs/security.md)";
+    }
+    if (!errors.last.empty()) what += " (Cyclone: " + errors.last + ")";
     throw DdsError(handle, what);
   }
   entity_ = Entity(handle);

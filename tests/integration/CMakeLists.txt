@@ -39,3 +39,23 @@ uavmec_add_test(fault_test SOURCES fault_test.cc
 target_compile_definitions(fault_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(fault_test uavmec_learner uavmec_worker uavmec_expert)
+
+# DDS Security (docs/security.md): a PKI per test from deploy/security/make_pki.sh, the processes
+# on loopback.xml + secure.xml, outsiders played by uavmec_security_peer. The runs (a secure run
+# against a plain one, outsiders, a worker's identity, a tshark capture that needs root) test
+# configuration and the PKI, not our code, so the sanitizer pass skips them ("slow"); the
+# refusals at start go through our participant error path and run in both passes.
+add_executable(uavmec_security_peer security_peer.cc)
+target_link_libraries(uavmec_security_peer PRIVATE uavmec_transport)
+foreach(t security_test security_refusal_test)
+  if(t STREQUAL security_test)
+    set(labels "integration;dds;security;slow")
+  else()
+    set(labels "integration;dds;security")
+  endif()
+  uavmec_add_test(${t} SOURCES ${t}.cc LIBS uavmec_rl nlohmann_json::nlohmann_json
+                  LABELS "${labels}" TIMEOUT 150)
+  target_compile_definitions(${t} PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  add_dependencies(${t} uavmec_learner uavmec_worker uavmec_security_peer)
+endforeach()
