@@ -2,16 +2,20 @@
 # The local launcher: a whole distributed run on this machine over the loopback DDS profile.
 #   deploy/run_local.sh [--algo dppoil|ppo|mappo] [--episodes N] [--groups G] [--replicas E]
 #                       [--config F] [--out DIR] [--seed S] [--async] [--sync-lag 0|1]
+#                       [--secure [--signed] [--pki DIR]]
 # Starts the learner, the expert generator (DPPOIL) and G x N rollout workers as separate
 # processes, one log each in the run folder; shows one live progress line; stops every process
 # cleanly on Ctrl-C or at the end; then writes the evaluation report and two images: the learning
 # curve and the trajectories. Expects a built tree (deploy/setup.sh run builds it first).
+# --secure: DDS Security (docs/security.md), every process as its role's identity of the PKI in
+# DIR (default runs/pki, made by deploy/security/make_pki.sh if absent, reused otherwise);
+# --signed takes the signed-only governance instead of the encrypting one.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin=${UAVMEC_BIN:-$here/build/bin}
 algo_flag=() episodes=4000 groups=1 replicas=16 seed=1 async="" sync_lag=()
 config=$here/deploy/configs/paper.pbtxt
-out=""
+out="" secure=0 signed=0 pki=$here/runs/pki
 while [ $# -gt 0 ]; do
   case "$1" in
     --algo) algo_flag=(--algo "$2"); shift 2 ;;
@@ -23,7 +27,10 @@ while [ $# -gt 0 ]; do
     --seed) seed=$2; shift 2 ;;
     --async) async=--async; shift ;;
     --sync-lag) sync_lag=(--sync-lag "$2"); shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    --secure) secure=1; shift ;;
+    --signed) signed=1; shift ;;
+    --pki) pki=$2; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "run_local.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -35,6 +42,24 @@ run="uavmec-$(date +%Y%m%d-%H%M%S)-$$"
 out=${out:-$here/runs/$run}
 mkdir -p "$out"
 export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$here/deploy/dds/loopback.xml}
+# as_role ROLE CMD...: runs CMD as that role's identity when --secure (one worker identity per host).
+as_role() { shift; "$@"; }
+if [ "$secure" -eq 1 ]; then
+  host=$(hostname)
+  if [ ! -d "$pki/ca" ]; then
+    "$here/deploy/security/make_pki.sh" init "$pki" --hosts "$host" > "$out/pki.log" 2>&1
+  elif [ ! -d "$pki/identities/worker-$host" ]; then
+    "$here/deploy/security/make_pki.sh" add-worker "$pki" "$host" > "$out/pki.log" 2>&1
+  fi || { echo "run_local.sh: could not make the PKI in $pki (see $out/pki.log)" >&2; exit 2; }
+  export CYCLONEDDS_URI=$CYCLONEDDS_URI,file://$here/deploy/dds/secure.xml UAVMEC_DDS_PKI=$pki
+  [ "$signed" -eq 0 ] || export UAVMEC_DDS_GOVERNANCE=$pki/governance_signed.p7s
+  as_role() {
+    local id=$1
+    shift
+    [ "$id" != worker ] || id=worker-$host
+    UAVMEC_DDS_IDENTITY=$pki/identities/$id "$@"
+  }
+fi
 
 # Validates the config and the overrides once, before anything starts.
 # The algorithm is the config's run.algorithm unless --algo overrides it.
@@ -57,22 +82,22 @@ on_interrupt() {
 }
 trap on_interrupt INT TERM
 
-"$bin/uavmec_learner" --config "$out/config.pbtxt" --run "$run" --out "$out" \
+as_role learner "$bin/uavmec_learner" --config "$out/config.pbtxt" --run "$run" --out "$out" \
   > "$out/learner.log" 2>&1 &
 learner=$!
 pids+=("$learner")
 if [ "$algo" = dppoil ]; then
-  "$bin/uavmec_expert" --config "$out/config.pbtxt" --run "$run" > "$out/expert.log" 2>&1 &
+  as_role expert "$bin/uavmec_expert" --config "$out/config.pbtxt" --run "$run" > "$out/expert.log" 2>&1 &
   pids+=($!)
 fi
 for ((g = 0; g < groups; g++)); do
   for ((u = 0; u < uavs; u++)); do
-    "$bin/uavmec_worker" --uav "$u" --group "$g" --replicas "$replicas" --config "$out/config.pbtxt" \
+    as_role worker "$bin/uavmec_worker" --uav "$u" --group "$g" --replicas "$replicas" --config "$out/config.pbtxt" \
       --run "$run" --quiet > "$out/worker_g${g}_u${u}.log" 2>&1 &
     pids+=($!)
   done
 done
-echo "run $run: learner, $([ "$algo" = dppoil ] && echo "expert, ")$((groups * uavs)) workers; logs in $out"
+echo "run $run: learner, $([ "$algo" = dppoil ] && echo "expert, ")$((groups * uavs)) workers$([ "$secure" -eq 1 ] && echo ", DDS Security ($([ "$signed" -eq 1 ] && echo signed || echo encrypted), PKI $pki)"); logs in $out"
 
 start=$(date +%s)
 while kill -0 "$learner" 2>/dev/null; do
