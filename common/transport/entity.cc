@@ -50,6 +50,8 @@ void KeepCycloneError(void* user, const dds_log_data_t* data) {
   std::string text(data->message, data->size);
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
   std::fprintf(stderr, "%s\n", text.c_str());
+  // Some (an S/MIME verify error) span lines; the exception is one line.
+  std::replace(text.begin(), text.end(), '\n', ' ');
   if ((data->priority & (DDS_LC_ERROR | DDS_LC_FATAL)) == 0) return;
   auto* errors = static_cast<CycloneErrors*>(user);
   const std::lock_guard<std::mutex> lock(errors->mutex);
