@@ -58,4 +58,10 @@ foreach(t security_test security_refusal_test)
   target_compile_definitions(${t} PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   add_dependencies(${t} uavmec_learner uavmec_worker uavmec_security_peer)
+  # gtest_discover_tests unquotes a PROPERTIES list, so uavmec_add_test keeps only the first
+  # label; the full list is set again once the tests are discovered (-L security, -LE slow).
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${t}_labels.cmake
+       "foreach(t \${${t}_TESTS})\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\nendforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+               ${CMAKE_CURRENT_BINARY_DIR}/${t}_labels.cmake)
 endforeach()

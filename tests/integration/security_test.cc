@@ -135,7 +135,10 @@ TEST_F(Security, CaptureOfASecureRunHasNoTopicTypeOrPayloadInClear) {
   ASSERT_EQ(geteuid(), 0u) << "capturing on lo needs root (CAP_NET_RAW); run as root, as CI does";
   ASSERT_EQ(std::system("command -v tshark > /dev/null"), 0)
       << "tshark missing: apt-get install tshark (deploy/setup.sh installs it)";
-  // Every datagram of domains D and D + 1 goes to a port in [7400 + 250 D, 7400 + 250 D + 499].
+  // Domains 220-229 are used by no other test (the others draw 10-219), so tests running
+  // beside this one never add their plain traffic to the capture. Every datagram of domains D and
+  // D + 1 goes to a port in [7400 + 250 D, 7400 + 250 D + 499].
+  domain_ = 220 + getpid() % 10;
   const int low = 7400 + 250 * domain_, high = low + 499, split = low + 249;
   const std::string pcap = dir() + "/capture.pcap";
   Process tshark({"/usr/bin/tshark", "-i", "lo", "-q", "-w", pcap, "-f",
