@@ -11,11 +11,13 @@
 # host of --hosts (default: this host), the two governance documents (encrypted and signed-only)
 # signed by the permissions CA, and an empty CRL. Grants name the partitions matching PATTERN
 # (default '*': any run name; give the run's name to tie the identities to one run) on domains
-# MIN-MAX (default 0-230, the ids Cyclone's governance parser accepts). Certificates, permissions and the CRL last N days (default 365).
-# Refuses to overwrite an existing DIR/ca (use add-worker, revoke, or a new DIR to rotate).
+# MIN-MAX (default 0-230: Cyclone's governance parser refuses 231 and 232). Certificates,
+# permissions and the CRL last N days (default 365), the CAs five times as long, so that
+# identities can be reissued without a rotation. Refuses to overwrite an existing DIR/ca (use
+# add-worker, revoke, or a new DIR to rotate). docs/security.md is the operator's guide.
 set -euo pipefail
 
-usage() { sed -n '2,15p' "$0" >&2; exit 2; }
+usage() { sed -n '2,17p' "$0" >&2; exit 2; }
 die() { echo "make_pki.sh: $*" >&2; exit 2; }
 command -v openssl > /dev/null || die "openssl not found (apt-get install openssl)"
 
@@ -237,14 +239,16 @@ case "$cmd" in
     done
     [[ "$partitions" =~ ^[A-Za-z0-9_.*?-]+$ ]] || die "--partitions '$partitions': letters, digits, _ - . and the wildcards * ?"
     [[ "$dmin" =~ ^[0-9]+$ && "$dmax" =~ ^[0-9]+$ ]] || die "--domains MIN-MAX, two numbers"
+    [ "$dmin" -le "$dmax" ] && [ "$dmax" -le 230 ] ||
+      die "--domains $dmin-$dmax: MIN <= MAX <= 230 (Cyclone cannot parse a governance beyond 230)"
     [ ! -e "$dir/ca" ] || die "$dir/ca exists: a PKI is there already (add-worker, revoke, or a new DIR)"
     mkdir -p "$dir/ca" "$dir/identities"
     chmod 700 "$dir/ca"
     run_label="run-$(date -u +%Y%m%d%H%M%S)-$(openssl rand -hex 4)"
     printf 'run_label=%q\npartitions=%q\ndmin=%q\ndmax=%q\ndays=%q\n' \
       "$run_label" "$partitions" "$dmin" "$dmax" "$days" > "$dir/pki.conf"
-    make_ca "$dir" identity_ca "/O=uavmec/OU=$run_label/CN=uavmec identity CA" "$days"
-    make_ca "$dir" permissions_ca "/O=uavmec/OU=$run_label/CN=uavmec permissions CA" "$days"
+    make_ca "$dir" identity_ca "/O=uavmec/OU=$run_label/CN=uavmec identity CA" $((5 * days))
+    make_ca "$dir" permissions_ca "/O=uavmec/OU=$run_label/CN=uavmec permissions CA" $((5 * days))
     governance "$dir" governance ENCRYPT
     governance "$dir" governance_signed SIGN
     make_crl "$dir"
