@@ -69,7 +69,7 @@ TEST_F(Security, OutsidersSeeNothingOfASecureRunAndReachNobody) {
       EXPECT_LE(heard, 0) << topic << ":\n" << log;
     }
   }
-  // The plain outsider's writes were accepted by its own DDS: they went out and reached nobody.
+  // The plain outsider could write (its own DDS accepted every sample); no reader matched them.
   EXPECT_GT(PeerCount(plain->Log(), "wrote PolicyWeights"), 0) << plain->Log();
   const auto s = Summary();
   for (const auto& [cause, n] : s["drops"].items()) EXPECT_EQ(n, 0) << cause << ": " << s.dump();
