@@ -1,5 +1,6 @@
 # common/: the libraries every process links. Concerns are kept apart, with no cycles:
-#   base      header-only: RNG
+#   base      header-only: RNG, the monotonic clock
+#   process   exit codes, stop signals, log set-up and the main wrapper of every binary
 #   sim       the simulator and the heuristic policies (knows nothing of DDS, protobuf or networks)
 #   config    RunConfig loading and validation (protobuf -> sim::SimParams)
 #   nn        MLPs, optimisers, distributions (knows nothing else)
@@ -8,6 +9,10 @@
 #   eval      evaluation reports, traces and plots (uses sim, config)
 add_library(uavmec_base INTERFACE)
 target_include_directories(uavmec_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_library(uavmec_process STATIC process/process.cc)
+target_include_directories(uavmec_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(uavmec_process PUBLIC spdlog::spdlog)
 
 add_library(uavmec_sim STATIC
   sim/physics.cc sim/layout.cc sim/sub_area.cc sim/world.cc sim/heuristic_policies.cc)
@@ -21,8 +26,6 @@ add_library(uavmec_evaluation STATIC eval/evaluator.cc eval/report.cc eval/trace
   eval/stats.cc eval/claims.cc eval/csv.cc)
 target_link_libraries(uavmec_evaluation PUBLIC uavmec_sim uavmec_config Boost::boost)
 
-foreach(part ${UAVMEC_PARTS})
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
-endforeach()
+add_subdirectory(nn)
+add_subdirectory(rl)
+add_subdirectory(transport)

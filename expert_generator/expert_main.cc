@@ -4,7 +4,6 @@
 // 5 stalled (run.stall_timeout_s). A learner that goes quiet is waited for, saying so.
 #include <spdlog/spdlog.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -12,6 +11,7 @@
 
 #include "base/rng.h"
 #include "config/config.h"
+#include "process/cli.h"
 #include "rl/rollout.h"
 #include "sim/layout.h"
 #include "transport/convert.h"
@@ -19,8 +19,8 @@
 
 namespace {
 
-using uavmec::transport::ExitError;
-using uavmec::transport::kExitStalled;
+using uavmec::process::ExitError;
+using uavmec::process::kExitStalled;
 
 struct Options {
   std::string config_path, run;
@@ -91,7 +91,7 @@ int RunExpert(const Options& o) {
   auto report_wait = [&, next_log = std::chrono::steady_clock::now()](
                          std::chrono::steady_clock::time_point since,
                          const std::string& what) mutable {
-    uavmec::transport::ThrowIfStopped();
+    uavmec::process::ThrowIfStopped();
     const auto now = std::chrono::steady_clock::now();
     const double waited = std::chrono::duration<double>(now - since).count();
     if (waited >= uavmec::transport::kWaitReportS && now >= next_log) {
@@ -194,29 +194,16 @@ int Run(int argc, char** argv) {
                  "joined, a quiet learner is waited for: see run.stall_timeout_s)")
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  std::string log_level = "info";
+  uavmec::process::AddLogLevelOption(app, &log_level);
+  if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
+  uavmec::process::SetLogLevel(log_level);
   o.has_seed = app.count("--seed") > 0;
-  uavmec::transport::InstallStopHandlers();
   return RunExpert(o);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const uavmec::transport::Stopped&) {
-    std::fprintf(stderr, "uavmec_expert: stopped by signal\n");
-    return uavmec::transport::kExitOk;
-  } catch (const uavmec::transport::ExitError& e) {
-    std::fprintf(stderr, "uavmec_expert: %s\n", e.what());
-    return e.code();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavmec_expert: error: %s\n", e.what());
-    return uavmec::transport::kExitError;
-  }
+  return uavmec::process::ProcessMain("uavmec_expert", argc, argv, Run);
 }

@@ -1,9 +1,5 @@
 # Run config and checkpoint schemas (protobuf).
-set(UAVMEC_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/config.proto)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint.proto)
-  list(APPEND UAVMEC_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint.proto)
-endif()
-add_library(uavmec_proto STATIC ${UAVMEC_PROTOS})
+add_library(uavmec_proto STATIC config.proto checkpoint.proto)
 target_link_libraries(uavmec_proto PUBLIC protobuf::libprotobuf)
 target_include_directories(uavmec_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET uavmec_proto IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
@@ -13,6 +9,4 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/config.pb.cc ${CMAKE_CUR
                             PROPERTIES COMPILE_OPTIONS -w)
 
 # DDS topic types (Cyclone idlc); type information is embedded so DDS tools can decode them.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/uavmec.idl)
-  idlc_generate(TARGET uavmec_idl FILES uavmec.idl WARNINGS no-implicit-extensibility)
-endif()
+idlc_generate(TARGET uavmec_idl FILES uavmec.idl WARNINGS no-implicit-extensibility)

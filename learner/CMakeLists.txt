@@ -1,5 +1,5 @@
 add_executable(uavmec_eval eval_main.cc)
-target_link_libraries(uavmec_eval PRIVATE uavmec_evaluation uavmec_rl CLI11::CLI11)
+target_link_libraries(uavmec_eval PRIVATE uavmec_evaluation uavmec_rl uavmec_process CLI11::CLI11)
 
 add_library(uavmec_learner_lib STATIC inprocess.cc dds_learner.cc)
 target_include_directories(uavmec_learner_lib PUBLIC ${PROJECT_SOURCE_DIR})
@@ -9,10 +9,9 @@ add_executable(uavmec_learner learner_main.cc)
 target_link_libraries(uavmec_learner PRIVATE uavmec_learner_lib CLI11::CLI11)
 
 add_executable(uavmec_plot plot_main.cc)
-target_link_libraries(uavmec_plot PRIVATE uavmec_evaluation CLI11::CLI11)
+target_link_libraries(uavmec_plot PRIVATE uavmec_evaluation uavmec_process CLI11::CLI11)
 
 # The comparison of methods behind deploy/reproduce.sh (it also reads checkpoints for the resume).
-find_package(nlohmann_json REQUIRED)
 add_executable(uavmec_compare compare_main.cc)
-target_link_libraries(uavmec_compare PRIVATE uavmec_evaluation uavmec_rl CLI11::CLI11
+target_link_libraries(uavmec_compare PRIVATE uavmec_evaluation uavmec_rl uavmec_process CLI11::CLI11
                                              nlohmann_json::nlohmann_json)

@@ -3,7 +3,6 @@
 // (DIR/baselines/P: report.json, trace.jsonl), and writes into DIR the figures of the paper's
 // Fig. 3 (fig3a/b/c.svg), results.md, results.json and claims.md (the claims C1-C9 of
 // common/eval/claims.h judged across seeds).
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +19,7 @@
 #include "eval/plot.h"
 #include "eval/report.h"
 #include "eval/stats.h"
+#include "process/cli.h"
 #include "rl/checkpoint_io.h"
 
 namespace {
@@ -574,14 +574,15 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--eval-seed", job.eval_seed, "Evaluation task seed (for the captions)")
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-    if (checkpoint.empty() &&
-        (job.dir.empty() || methods.empty() || job.episodes <= 0 || job.config_path.empty())) {
-      throw CLI::RequiredError("--dir, --methods, --episodes and --config");
-    }
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+  std::string log_level = "info";
+  uavmec::process::AddLogLevelOption(app, &log_level);
+  if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
+  uavmec::process::SetLogLevel(log_level);
+  if (checkpoint.empty() &&
+      (job.dir.empty() || methods.empty() || job.episodes <= 0 || job.config_path.empty())) {
+    throw uavmec::process::ExitError(uavmec::process::kExitError,
+                                     "--dir, --methods, --episodes and --config are required "
+                                     "(or --checkpoint alone)");
   }
   if (!checkpoint.empty()) {
     const auto ckpt = uavmec::rl::ReadCheckpointFile(checkpoint);
@@ -595,10 +596,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavmec_compare: error: %s\n", e.what());
-    return 2;
-  }
+  return uavmec::process::ProcessMain("uavmec_compare", argc, argv, Run);
 }

@@ -1,10 +1,9 @@
 #include "learner/dds_learner.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <deque>
@@ -14,6 +13,7 @@
 #include <random>
 #include <set>
 
+#include "base/clock.h"
 #include "config/config.h"
 #include "eval/json.h"
 #include "rl/checkpoint_io.h"
@@ -28,10 +28,8 @@
 namespace uavmec::learner {
 namespace {
 
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
-
-using transport::ExitError;
+using process::ExitError;
+using process::StopRequested;
 using transport::Ownership;
 using SenderKey = std::pair<std::uint32_t, std::uint32_t>;  // (group, uav)
 
@@ -65,10 +63,6 @@ std::uint64_t NewIncarnation() {
   return x == 0 ? 1 : x;
 }
 
-double SecondsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
 class DdsLearner {
  public:
   explicit DdsLearner(const LearnerOptions& o)
@@ -90,29 +84,28 @@ class DdsLearner {
     std::filesystem::create_directories(o_.out_dir);
     const std::string ckpt_path = o_.out_dir + "/latest.ckpt";
     for (const std::string& tmp : rl::RemoveStaleCheckpointTemps(ckpt_path)) {
-      Log("removed %s, left by a learner killed while writing a checkpoint", tmp.c_str());
+      Log("removed {}, left by a learner killed while writing a checkpoint", tmp);
     }
     if (!o_.resume_dir.empty()) {
       const std::string from = o_.resume_dir + "/latest.ckpt";
       core_.Restore(rl::ReadCheckpointFile(from));
       resumed_version_ = core_.min_version();
-      Log("resumed from %s at %lld episodes, version %lld", from.c_str(),
-          static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()));
+      Log("resumed from {} at {} episodes, version {}", from, core_.episodes(),
+          core_.min_version());
     }
     RefuseIfAnotherLearner();
     metrics_ = std::make_unique<rl::MetricsWriter>(
         o_.out_dir + "/metrics.csv", !o_.resume_dir.empty(), core_.algorithm().MetricNames());
     PublishRunInfo();
     for (int u = 0; u < core_.num_uavs(); ++u) PublishWeights(u);
-    Log("incarnation %016llx (%s)", static_cast<unsigned long long>(incarnation_),
-        process_id_.c_str());
+    Log("incarnation {} ({})", transport::IncarnationText(incarnation_), process_id_);
     start_ = last_progress_ = last_wait_report_ = last_weights_ = std::chrono::steady_clock::now();
     start_episodes_ = core_.episodes();
     auto last_status = start_;
     const std::int64_t total = cfg_.run().episodes();
     const double stall_s = cfg_.run().stall_timeout_s();
     bool stalled = false;
-    while (!g_stop && core_.episodes() < total) {
+    while (!StopRequested() && core_.episodes() < total) {
       trajectory_reader_.WaitForData(DDS_MSECS(20));
       TakeExpert();
       TakeTrajectories();
@@ -133,7 +126,7 @@ class DdsLearner {
       }
       if (idle >= transport::kWaitReportS &&
           SecondsSince(last_wait_report_) >= transport::kWaitReportS) {
-        Log("waiting %.0f s for %s", idle, WaitingFor().c_str());
+        Log("waiting {:.0f} s for {}", idle, WaitingFor());
         last_wait_report_ = now;
       }
       if (stall_s > 0 && idle >= stall_s) {
@@ -142,19 +135,18 @@ class DdsLearner {
       }
     }
     rl::WriteCheckpointFile(ckpt_path, core_.ToCheckpoint());
-    WriteSummary(!g_stop && !stalled, stalled);
+    WriteSummary(!StopRequested() && !stalled, stalled);
     if (stalled) {
       const std::string what = WaitingFor();
-      std::fprintf(stderr,
-                   "[learner] stalled: no update for %.0f s (run.stall_timeout_s) while waiting "
-                   "for %s; checkpoint %s written at version %lld; exiting %d\n",
-                   stall_s, what.c_str(), ckpt_path.c_str(),
-                   static_cast<long long>(core_.min_version()), transport::kExitStalled);
-      return transport::kExitStalled;
+      spdlog::error(
+          "stalled: no update for {:.0f} s (run.stall_timeout_s) while waiting for {}; checkpoint "
+          "{} written at version {}; exiting {}",
+          stall_s, what, ckpt_path, core_.min_version(), process::kExitStalled);
+      return process::kExitStalled;
     }
-    if (g_stop) {
-      Log("stopped by signal at %lld episodes, version %lld; checkpoint written",
-          static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()));
+    if (StopRequested()) {
+      Log("stopped by signal at {} episodes, version {}; checkpoint written", core_.episodes(),
+          core_.min_version());
       return 0;
     }
     // Best-effort status: say "finished" for a while so every worker hears it. What still
@@ -166,29 +158,24 @@ class DdsLearner {
       dds_sleepfor(DDS_MSECS(100));
       DiscardInbound();
     }
-    Log("finished: %lld episodes, version %lld, checkpoint %s/latest.ckpt",
-        static_cast<long long>(core_.episodes()), static_cast<long long>(core_.min_version()),
-        o_.out_dir.c_str());
+    Log("finished: {} episodes, version {}, checkpoint {}/latest.ckpt", core_.episodes(),
+        core_.min_version(), o_.out_dir);
     return 0;
   }
 
  private:
+  // Information for the operator; --quiet keeps only warnings and errors.
   template <typename... A>
-  void Log(const char* fmt, A... args) {
-    if (o_.quiet) return;
-    std::printf("[learner] ");
-    std::printf(fmt, args...);
-    std::printf("\n");
-    std::fflush(stdout);
+  void Log(fmt::format_string<A...> format, A&&... args) {
+    if (!o_.quiet) spdlog::info(format, std::forward<A>(args)...);
   }
 
   // Counts a drop and logs it once per (cause, sender).
   void Drop(const std::string& cause, const std::string& sender, const std::string& detail) {
     core_.CountDrop(cause);
     if (logged_.insert(cause + "|" + sender).second) {
-      std::fprintf(stderr,
-                   "[learner] dropped %s sample from %s: %s (logged once per cause and sender)\n",
-                   cause.c_str(), sender.c_str(), detail.c_str());
+      spdlog::warn("dropped {} sample from {}: {} (logged once per cause and sender)", cause,
+                   sender, detail);
     }
   }
 
@@ -227,11 +214,11 @@ class DdsLearner {
   // (another incarnation, not finished) would have both take the workers; refuse, naming it.
   void RefuseIfAnotherLearner() {
     const auto until = std::chrono::steady_clock::now() + kOtherLearnerProbe;
-    while (std::chrono::steady_clock::now() < until && !g_stop) {
+    while (std::chrono::steady_clock::now() < until && !StopRequested()) {
       TakeOtherStatus();
       if (!others_.empty()) {
         const auto& [id, version] = *others_.begin();
-        throw ExitError(transport::kExitAnotherLearner,
+        throw ExitError(process::kExitAnotherLearner,
                         "another learner is running run '" + cfg_.run().name() + "': " + id +
                             " at version " + std::to_string(version) +
                             "; stop it first, or give this one another --run");
@@ -253,10 +240,10 @@ class DdsLearner {
     TakeOtherStatus();
     for (const auto& [id, version] : others_) {
       if (warned_others_.insert(id).second) {
-        std::fprintf(stderr,
-                     "[learner] WARNING: another learner speaks for run '%s': %s at version %lld; "
-                     "workers follow the first one they joined\n",
-                     cfg_.run().name().c_str(), id.c_str(), static_cast<long long>(version));
+        spdlog::warn(
+            "another learner speaks for run '{}': {} at version {}; workers follow the first one "
+            "they joined",
+            cfg_.run().name(), id, version);
       }
     }
   }
@@ -348,24 +335,16 @@ class DdsLearner {
     const rl::ExpertFill fill = core_.expert_fill();
     s.expert_samples = static_cast<std::uint32_t>(fill.samples);
     s.expert_capacity = static_cast<std::uint32_t>(fill.capacity);
-    auto drops = [this](const char* cause) {
-      const auto it = core_.drops().find(cause);
-      return it == core_.drops().end() ? 0u : static_cast<std::uint32_t>(it->second);
-    };
-    s.dropped_stale = drops("stale");
-    s.dropped_future = drops("future");
-    s.dropped_dims = drops("dims");
-    s.dropped_range = drops("range") + drops("uav") + drops("group") + drops("run");
-    s.dropped_non_finite = drops("non_finite");
-    s.dropped_duplicate = drops("duplicate");
-    s.dropped_impostor = drops("impostor") + drops("expert_impostor");
-    std::uint32_t expert = 0;
-    for (const auto& [cause, n] : core_.drops()) {
-      if (cause.rfind("expert_", 0) == 0 && cause != "expert_impostor") {
-        expert += static_cast<std::uint32_t>(n);
+    for (const std::string& cause : transport::FillDropCounters(core_.drops(), &s)) {
+      if (logged_.insert("unknown cause|" + cause).second) {
+        spdlog::warn(
+            "drop cause '{}' (from the checkpoint) has no LearnerStatus field; see "
+            "learner_summary.json",
+            cause);
       }
     }
-    s.dropped_expert = expert;
+    s.policy_lag_mean = static_cast<float>(core_.last_policy_lag_mean());
+    s.policy_lag_max = static_cast<std::uint32_t>(core_.last_policy_lag_max());
     s.fragment_gaps = static_cast<std::uint32_t>(gaps_);
     s.fallback_slots = static_cast<std::uint32_t>(core_.fallback_slots());
     s.reproducible = NotReproducibleBecause().empty();
@@ -406,8 +385,7 @@ class DdsLearner {
       if (cause.empty()) {
         expert_received_ += s.count;
       } else if (logged_.insert(cause + "|" + sender).second) {
-        std::fprintf(stderr, "[learner] dropped %s sample from %s (logged once)\n", cause.c_str(),
-                     sender.c_str());
+        spdlog::warn("dropped {} sample from {} (logged once)", cause, sender);
       }
     });
   }
@@ -431,7 +409,7 @@ class DdsLearner {
           return Drop("impostor", sender,
                       "a second writer for this (group, uav) while the first is there");
         case Ownership::kTakeover:
-          Log("a new writer took over %s (the previous one is gone)", sender.c_str());
+          Log("a new writer took over {} (the previous one is gone)", sender);
           senders_[key] = SenderState{};
           break;
         case Ownership::kOwner:
@@ -453,20 +431,17 @@ class DdsLearner {
         return Drop(transport::RejectCauseName(check.cause()), sender, check.message());
       }
       rl::Trajectory t = transport::ToTrajectory(s, params_.slots);
-      const std::int64_t lag = core_.version(s.uav) - t.policy_version;
       const std::string cause = core_.AddTrajectory(std::move(t));
       if (!cause.empty()) {
         if (logged_.insert(cause + "|" + sender).second) {
-          std::fprintf(stderr, "[learner] dropped %s trajectory from %s (version %u)\n",
-                       cause.c_str(), sender.c_str(), s.policy_version);
+          spdlog::warn("dropped {} trajectory from {} (version {})", cause, sender,
+                       s.policy_version);
         }
         return;
       }
       ++accepted_;
       ++accepted_by_sender_[key];
       fallback_by_sender_[key] += s.fallback_slots;
-      lag_sum_ += lag;
-      ++lag_count_;
     });
   }
 
@@ -484,11 +459,9 @@ class DdsLearner {
     }
     if (!o_.quiet && (core_.episodes() >= cfg_.run().episodes() ||
                       now - last_print_ > std::chrono::seconds(1))) {
-      const double lag = lag_count_ ? static_cast<double>(lag_sum_) / lag_count_ : 0.0;
-      std::printf("%s  lag %.2f  gaps %lld\n", rl::ProgressLine(m, cfg_.run().episodes()).c_str(),
-                  lag, static_cast<long long>(gaps_));
+      std::printf("%s  gaps %lld\n", rl::ProgressLine(m, cfg_.run().episodes()).c_str(),
+                  static_cast<long long>(gaps_));
       std::fflush(stdout);
-      lag_sum_ = lag_count_ = 0;
       last_print_ = now;
     }
   }
@@ -518,7 +491,7 @@ class DdsLearner {
   std::map<SenderKey, SenderState> senders_;
   std::map<SenderKey, std::int64_t> accepted_by_sender_, fallback_by_sender_;
   std::set<std::string> logged_;
-  std::int64_t gaps_ = 0, accepted_ = 0, expert_received_ = 0, lag_sum_ = 0, lag_count_ = 0;
+  std::int64_t gaps_ = 0, accepted_ = 0, expert_received_ = 0;
   std::int64_t start_episodes_ = 0;
   std::chrono::steady_clock::time_point start_, last_print_, last_progress_, last_wait_report_,
       last_weights_;
@@ -527,11 +500,6 @@ class DdsLearner {
 }  // namespace
 
 int RunDds(const LearnerOptions& options) {
-  struct sigaction sa;
-  std::memset(&sa, 0, sizeof sa);
-  sa.sa_handler = OnSignal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
   DdsLearner learner(options);
   return learner.Run();
 }

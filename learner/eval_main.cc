@@ -1,6 +1,5 @@
 // uavmec_eval: evaluates a policy on whole in-process worlds and writes the report, the trace and
 // the trajectory plot.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -10,6 +9,7 @@
 #include "eval/plot.h"
 #include "eval/report.h"
 #include "eval/trace.h"
+#include "process/cli.h"
 #include "rl/checkpoint_io.h"
 #include "rl/learner_core.h"
 #include "rl/rollout.h"
@@ -44,13 +44,14 @@ int Run(int argc, char** argv) {
   app.add_option("--plot", plot_path,
                  "Write the trajectory plot (SVG, the paper's Fig. 3(c)) here");
   app.add_flag("--print-config", print_config, "Print the effective config and exit");
-  try {
-    app.parse(argc, argv);
-    if (!checkpoint_path.empty() && (app.count("--config") || app.count("--policy"))) {
-      throw CLI::ExcludesError("--checkpoint", "--config/--policy");
-    }
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+  std::string log_level = "info";
+  uavmec::process::AddLogLevelOption(app, &log_level);
+  if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
+  uavmec::process::SetLogLevel(log_level);
+  if (!checkpoint_path.empty() && (app.count("--config") || app.count("--policy"))) {
+    throw uavmec::process::ExitError(uavmec::process::kExitError,
+                                     "--checkpoint excludes --config and --policy: the checkpoint "
+                                     "holds both");
   }
 
   uavmec::config::RunConfig config;
@@ -109,10 +110,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavmec_eval: error: %s\n", e.what());
-    return 2;
-  }
+  return uavmec::process::ProcessMain("uavmec_eval", argc, argv, Run);
 }

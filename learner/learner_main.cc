@@ -1,12 +1,12 @@
 // uavmec_learner: the learner. --inprocess runs worlds, the Expert and the learning core in one
 // process; the default mode is fed over DDS by rollout workers and the expert generator.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
 
 #include "config/config.h"
 #include "learner/dds_learner.h"
 #include "learner/inprocess.h"
+#include "process/cli.h"
 #include "rl/checkpoint_io.h"
 #include "transport/run_member.h"
 
@@ -47,11 +47,10 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--print-config", print_config, "Print the effective config and exit");
   app.add_flag("--quiet", quiet, "No progress lines");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  std::string log_level = "info";
+  uavmec::process::AddLogLevelOption(app, &log_level);
+  if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
+  uavmec::process::SetLogLevel(log_level);
 
   uavmec::config::RunConfig config;
   if (!resume_dir.empty()) {
@@ -90,13 +89,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const uavmec::transport::ExitError& e) {
-    std::fprintf(stderr, "uavmec_learner: %s\n", e.what());
-    return e.code();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavmec_learner: error: %s\n", e.what());
-    return 2;
-  }
+  return uavmec::process::ProcessMain("uavmec_learner", argc, argv, Run);
 }

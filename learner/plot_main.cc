@@ -1,6 +1,5 @@
 // uavmec_plot: learning curves (extrinsic return and offloads per world episode against
 // episodes) from one or more metrics.csv files, as an SVG.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -8,6 +7,7 @@
 
 #include "eval/csv.h"
 #include "eval/plot.h"
+#include "process/cli.h"
 
 namespace {
 
@@ -34,11 +34,10 @@ int Run(int argc, char** argv) {
   app.add_option("--smooth", smooth, "Moving-average window in updates")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  std::string log_level = "info";
+  uavmec::process::AddLogLevelOption(app, &log_level);
+  if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
+  uavmec::process::SetLogLevel(log_level);
   std::vector<uavmec::eval::Series> ret, off;
   for (const auto& input : inputs) {
     const auto eq = input.find('=');
@@ -57,10 +56,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavmec_plot: error: %s\n", e.what());
-    return 2;
-  }
+  return uavmec::process::ProcessMain("uavmec_plot", argc, argv, Run);
 }

@@ -12,11 +12,13 @@
 #include <utility>
 #include <vector>
 
+#include "base/clock.h"
 #include "base/rng.h"
 #include "config/config.h"
 #include "rl/actor.h"
 #include "rl/algorithm.h"
 #include "rl/rollout.h"
+#include "rollout_worker/position_exchange.h"
 #include "sim/layout.h"
 #include "sim/sub_area.h"
 #include "transport/convert.h"
@@ -25,14 +27,14 @@
 
 namespace uavmec::worker {
 
-using transport::ExitError;
-using transport::kExitConfigMismatch;
-using transport::kExitOk;
-using transport::kExitStalled;
+using process::ExitError;
+using process::kExitConfigMismatch;
+using process::kExitOk;
+using process::kExitStalled;
+using process::ThrowIfStopped;
 using transport::kWaitReportS;
 using transport::LearnerWatch;
 using transport::Ownership;
-using transport::ThrowIfStopped;
 using transport::WaitForRunInfo;
 
 namespace {
@@ -41,20 +43,11 @@ namespace {
 constexpr dds_duration_t kWaitSlice = DDS_MSECS(50);
 constexpr dds_duration_t kMatchTimeout = DDS_SECS(10);
 constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
-// While a gather waits, this worker's state is sent again this often, so a peer that lost it
-// (e.g. it matched late) still gets it.
-constexpr int64_t kRepublishNs = 100'000'000;
 // While waiting, the status topic is refreshed this often.
 constexpr int64_t kStatusNs = 1'000'000'000;
 // A batch the learner says it misses is sent again once it had this long to arrive, and no more
 // often than this (the learner's status is best-effort and up to 250 ms old).
 constexpr int64_t kResendNs = 1'500'000'000;
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
 
@@ -62,75 +55,71 @@ dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); 
 
 namespace {
 
-// One episode batch's slot position (episode id of replica 0, slot), ordered as played.
-using SlotKey = std::pair<uint32_t, uint32_t>;
-
-// One peer's received UavStates that are not used yet, in a pool sized once: a message costs a
-// copy, not an allocation. A peer runs ahead by one slot at most while it waits for us, so the
-// pool (two episodes' slots) only fills when a peer moved on without us; then the oldest go.
-class PendingStates {
+// UavState over DDS for the position exchange: this worker's world (group) only, each state
+// validated against the run's dimensions and the sender's sub-area, and from the sender's own
+// writer while that writer is alive (transport/ownership.h).
+class DdsStateLink : public StateLink {
  public:
-  void Reserve(size_t capacity, size_t width) {
-    entries_.assign(capacity, Entry{});
-    for (Entry& e : entries_) e.positions.resize(width);
+  DdsStateLink(const transport::RunSession& session, const sim::SimParams& params,
+               const transport::RunDims& dims, int group, int uav,
+               std::function<void(const std::string&, const std::string&)> log_once)
+      : params_(params),
+        dims_(dims),
+        group_(group),
+        uav_(uav),
+        log_once_(std::move(log_once)),
+        reader_(session.subscriber()),
+        writer_(session.publisher()) {}
+
+  void Send(uint32_t episode, uint32_t slot, const std::vector<double>& positions) override {
+    uavmec_UavState s;
+    transport::BindUavState(group_, uav_, episode, slot, positions, &s);
+    writer_.Write(s);
   }
-  // Keeps `n` positions (checked against the run's dimensions before, so n is the width).
-  void Put(const SlotKey& key, const double* positions, size_t n) {
-    Entry* slot = nullptr;
-    for (Entry& e : entries_) {
-      if (e.used && e.key == key) slot = &e;
+
+  void Receive(const std::function<void(const PeerState&)>& on_state) override {
+    reader_.Take([&](const uavmec_UavState& s, const dds_sample_info_t& info) {
+      if (s.group != static_cast<uint32_t>(group_) || s.uav == static_cast<uint32_t>(uav_)) return;
+      const sim::Bounds b =
+          sim::SubAreaBounds(params_, static_cast<int>(std::min(s.uav, dims_.num_uavs - 1)));
+      const transport::SampleCheck check =
+          transport::CheckUavState(s, dims_, transport::Box{b.x0, b.x1, b.y0, b.y1});
+      if (!check.ok()) {
+        log_once_("state " + std::to_string(s.uav) + RejectCauseName(check.cause()),
+                  "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
+        return;
+      }
+      if (owner_.Check(s.uav, info.publication_handle, reader_.handle()) == Ownership::kImpostor) {
+        log_once_("state impostor " + std::to_string(s.uav),
+                  "dropped UavState for uav " + std::to_string(s.uav) +
+                      " from a second writer while the first is there");
+        return;
+      }
+      on_state(PeerState{static_cast<int>(s.uav), s.episode, s.slot, s.positions._buffer});
+    });
+  }
+
+  void WaitForData(int64_t timeout_ns) override { reader_.WaitForData(timeout_ns); }
+
+  // Waits until `peers` other workers match in both directions (a reader drops what a writer
+  // sends before the reader has matched it, even when the writer already sees the reader).
+  void WaitForPeers(uint32_t peers) {
+    if (!writer_.WaitForMatch(kMatchTimeout, peers) ||
+        !reader_.WaitForMatch(kMatchTimeout, peers)) {
+      spdlog::warn("only {} / {} of the {} peer workers matched after {} s; starting anyway",
+                   writer_.MatchedReaders(), reader_.MatchedWriters(), peers,
+                   kMatchTimeout / DDS_NSECS_IN_SEC);
     }
-    for (Entry& e : entries_) {
-      if (!slot && !e.used) slot = &e;
-    }
-    if (!slot) slot = Oldest();
-    slot->used = true;
-    slot->key = key;
-    std::copy(positions, positions + std::min(n, slot->positions.size()), slot->positions.begin());
-  }
-  const std::vector<double>* Find(const SlotKey& key) const {
-    for (const Entry& e : entries_) {
-      if (e.used && e.key == key) return &e.positions;
-    }
-    return nullptr;
-  }
-  // Drops every state at or before `key`.
-  void EraseThrough(const SlotKey& key) {
-    EraseIf([&](const SlotKey& k) { return k <= key; });
-  }
-  template <typename Pred>
-  void EraseIf(Pred pred) {
-    for (Entry& e : entries_) {
-      if (e.used && pred(e.key)) e.used = false;
-    }
-  }
-  // The smallest key that satisfies pred, if any.
-  template <typename Pred>
-  std::optional<SlotKey> FirstWhere(Pred pred) const {
-    std::optional<SlotKey> best;
-    for (const Entry& e : entries_) {
-      if (e.used && pred(e.key) && (!best || e.key < *best)) best = e.key;
-    }
-    return best;
-  }
-  bool empty() const {
-    return std::none_of(entries_.begin(), entries_.end(), [](const Entry& e) { return e.used; });
   }
 
  private:
-  struct Entry {
-    bool used = false;
-    SlotKey key{};
-    std::vector<double> positions;
-  };
-  Entry* Oldest() {
-    Entry* oldest = &entries_.front();
-    for (Entry& e : entries_) {
-      if (e.key < oldest->key) oldest = &e;
-    }
-    return oldest;
-  }
-  std::vector<Entry> entries_;
+  const sim::SimParams& params_;
+  const transport::RunDims& dims_;
+  const int group_, uav_;
+  std::function<void(const std::string&, const std::string&)> log_once_;
+  transport::Reader<uavmec_UavState> reader_;
+  transport::WriterOwnership<uint32_t> owner_;  // by peer uav
+  transport::Writer<uavmec_UavState> writer_;
 };
 
 class Worker {
@@ -155,8 +144,10 @@ class Worker {
         recorder_(o.uav, replicas_, params_.slots, params_.ObsDim(), params_.AllocDim()),
         run_info_reader_(session.subscriber()),
         weights_reader_(session.subscriber()),
-        state_reader_(session.subscriber()),
-        state_writer_(session.publisher()),
+        state_link_(
+            session, params_, dims_, o.group, o.uav,
+            [this](const std::string& key, const std::string& message) { LogOnce(key, message); }),
+        exchange_(params_, o.uav, replicas_, peer_timeout_, &state_link_, [] { ThrowIfStopped(); }),
         trajectory_writer_(session.publisher()),
         status_writer_(session.publisher()),
         watch_(session),
@@ -165,7 +156,6 @@ class Worker {
     watch_.Follow(incarnation_);
     learners_[incarnation_] = LearnerOf(info);
     const int n = params_.num_uavs;
-    have_.assign(n, 0);
     all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);
     own_pos_.resize(2 * replicas_);
     obs_.resize(static_cast<size_t>(params_.ObsDim()) * replicas_);
@@ -174,12 +164,6 @@ class Worker {
     reward_.resize(replicas_);
     terms_.resize(sim::kNumRewardTerms * replicas_);
     episode_ids_.resize(replicas_);
-    peers_.resize(n);
-    for (int u = 0; u < n; ++u) {
-      peers_[u].centre = sim::SubAreaBounds(params_, u).Centre();
-      peers_[u].pending.Reserve(2 * (params_.slots + 1), 2 * replicas_);
-      peers_[u].last.reserve(2 * replicas_);
-    }
   }
 
   int Run() {
@@ -188,14 +172,7 @@ class Worker {
     // workers and the learner a chance to appear first (the lockstep recovers if they are late).
     const uint32_t peers = static_cast<uint32_t>(params_.num_uavs - 1);
     if (peers > 0) {
-      // Both directions: a reader drops what a writer sends before the reader has matched it,
-      // even when the writer already sees the reader.
-      if (!state_writer_.WaitForMatch(kMatchTimeout, peers) ||
-          !state_reader_.WaitForMatch(kMatchTimeout, peers)) {
-        spdlog::warn("only {} / {} of the {} peer workers matched after {} s; starting anyway",
-                     state_writer_.MatchedReaders(), state_reader_.MatchedWriters(), peers,
-                     kMatchTimeout / DDS_NSECS_IN_SEC);
-      }
+      state_link_.WaitForPeers(peers);
       // The peers' own match of this worker's writer completes within milliseconds of ours;
       // without this settle time the first slot-0 state is often lost to one of them.
       dds_sleepfor(kMatchSettle);
@@ -243,9 +220,9 @@ class Worker {
       int64_t first = rl::BatchFirstEpisode(batch, groups_, o_.group, sync_ ? 0 : k, replicas_);
       // Async workers of one world may pick up new weights at different batches; the world's
       // uav 0 then decides the episode so that the lockstep does not fall apart.
-      if (!sync_ && o_.uav != 0) first = LeaderEpisode(first);
+      if (!sync_ && o_.uav != 0) first = exchange_.LeaderEpisode(first);
       const auto start = std::chrono::steady_clock::now();
-      const int64_t timeouts_before = timeouts_;
+      const int64_t timeouts_before = exchange_.timeouts();
       PlayBatch(first, v, batch);
       played_batch_ = batch;
       ++k;
@@ -255,8 +232,8 @@ class Worker {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
                 .count();
         spdlog::info("batch {}: episodes {}..{} version {} timeouts {} ({} total) {:.0f} ms",
-                     batches, first, first + replicas_ - 1, v, timeouts_ - timeouts_before,
-                     timeouts_, ms);
+                     batches, first, first + replicas_ - 1, v,
+                     exchange_.timeouts() - timeouts_before, exchange_.timeouts(), ms);
       }
     }
   }
@@ -276,12 +253,6 @@ class Worker {
     int64_t batch = -1;
     rl::Trajectory trajectory;
     int64_t sent_ns = 0;
-  };
-
-  struct Peer {
-    sim::Point centre{};
-    PendingStates pending;     // received, not yet used
-    std::vector<double> last;  // positions used at the last gather
   };
 
   template <typename... A>
@@ -409,7 +380,7 @@ class Worker {
   }
 
   void WaitForFirstWeights() {
-    const int64_t since = NowNs();
+    const int64_t since = MonotonicNs();
     for (;;) {
       DrainWeights();
       SwitchLearnerIfGone();
@@ -424,7 +395,7 @@ class Worker {
   // While a wait lasts: the status topic every second, a log line every kWaitReportS, and the
   // stall policy (run.stall_timeout_s: 0 waits on).
   void ReportWait(int64_t since, const std::string& what) {
-    const int64_t now = NowNs();
+    const int64_t now = MonotonicNs();
     waiting_for_ = what;
     if (now >= next_status_ns_) {
       PublishStatus();
@@ -444,7 +415,7 @@ class Worker {
 
   // Sends again each held batch that the learner says it misses (sync mode).
   void ResendMissing() {
-    const int64_t now = NowNs();
+    const int64_t now = MonotonicNs();
     for (Held& h : held_) {
       if (h.batch != watch_.waiting_batch() || now - h.sent_ns < kResendNs ||
           !watch_.Missing(o_.group, o_.uav, dims_.num_uavs)) {
@@ -473,7 +444,7 @@ class Worker {
   // the batch that learner needs next.
   enum class Wait { kReady, kNewLearner, kFinished };
   Wait WaitForVersion(int64_t version) {
-    const int64_t since = NowNs();
+    const int64_t since = MonotonicNs();
     watch_.Rearm();
     for (;;) {
       DrainWeights();
@@ -499,159 +470,25 @@ class Worker {
     }
   }
 
-  // The episode uav 0 of this world announces at slot 0 of its next batch, or `own` if it says
-  // nothing within the peer timeout.
-  int64_t LeaderEpisode(int64_t own) {
-    const int64_t deadline = NowNs() + peer_timeout_;
-    for (;;) {
-      DrainStates();
-      const auto next = peers_[0].pending.FirstWhere(
-          [this](const SlotKey& key) { return key.second == 0 && !IsPlayed(key.first); });
-      if (next) return next->first;
-      ThrowIfStopped();
-      if (NowNs() >= deadline) return own;
-      state_reader_.WaitForData(kWaitSlice);
-    }
-  }
-
-  bool IsPlayed(uint32_t episode) const {
-    return std::find(played_.begin(), played_.end(), episode) != played_.end();
-  }
-
-  // True for a received state that can no longer be used: an earlier slot of the current episode
-  // or one of an episode already played.
-  bool IsStale(const SlotKey& key) const {
-    if (key.first == episode_) return key.second < needed_slot_;
-    return IsPlayed(key.first);
-  }
-
-  // Moves every received UavState of this world's other workers into their `pending`.
-  void DrainStates() {
-    state_reader_.Take([this](const uavmec_UavState& s, const dds_sample_info_t& info) {
-      if (s.group != static_cast<uint32_t>(o_.group) || s.uav == static_cast<uint32_t>(o_.uav)) {
-        return;
-      }
-      const sim::Bounds b =
-          sim::SubAreaBounds(params_, static_cast<int>(std::min(s.uav, dims_.num_uavs - 1)));
-      const transport::SampleCheck check =
-          transport::CheckUavState(s, dims_, transport::Box{b.x0, b.x1, b.y0, b.y1});
-      if (!check.ok()) {
-        LogOnce("state " + std::to_string(s.uav) + RejectCauseName(check.cause()),
-                "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
-        return;
-      }
-      if (state_owner_.Check(s.uav, info.publication_handle, state_reader_.handle()) ==
-          Ownership::kImpostor) {
-        LogOnce("state impostor " + std::to_string(s.uav),
-                "dropped UavState for uav " + std::to_string(s.uav) +
-                    " from a second writer while the first is there");
-        return;
-      }
-      const SlotKey key{s.episode, s.slot};
-      if (IsStale(key)) return;
-      Peer& peer = peers_[s.uav];
-      const auto view = transport::View(s.positions);
-      peer.pending.Put(key, view.begin(), view.size);
-    });
-  }
-
+  // Publishes this UAV's positions at the start of `slot`.
   void PublishState(uint32_t slot) {
     for (int r = 0; r < replicas_; ++r) {
       own_pos_[2 * r] = sub_.position(r)[0];
       own_pos_[2 * r + 1] = sub_.position(r)[1];
     }
-    WriteState(slot);
+    exchange_.Publish(slot, own_pos_);
   }
 
-  // Sends own_pos_ as this worker's state at `slot` of the current episode.
-  void WriteState(uint32_t slot) {
-    uavmec_UavState s;
-    transport::BindUavState(o_.group, o_.uav, episode_, slot, own_pos_, &s);
-    state_writer_.Write(s);
-  }
-
-  void SetPeerPositions(int u, const double* p) {
-    for (int r = 0; r < replicas_; ++r) {
-      all_pos_[(static_cast<size_t>(u) * replicas_ + r) * 2] = p[2 * r];
-      all_pos_[(static_cast<size_t>(u) * replicas_ + r) * 2 + 1] = p[2 * r + 1];
-    }
-  }
-
-  // Fills all_pos_ with every other UAV's positions at the start of `slot` of the current
-  // episode. A peer that sends nothing for the peer timeout, or whose newer states show it has
-  // moved past this slot, counts a timeout and keeps its last known position.
+  // Every other UAV's positions at the start of `slot` into all_pos_; a slot on which a peer
+  // fell back on its last known position takes the batch off the reproducible path.
   void Gather(uint32_t slot) {
-    needed_slot_ = slot;
-    const int n = params_.num_uavs;
-    const SlotKey want{episode_, slot};
-    std::vector<char>& have = have_;  // sized once: no allocation per slot
-    std::fill(have.begin(), have.end(), 0);
-    have[o_.uav] = true;
-    int missing = n - 1;
-    // What arrived for earlier slots (late or repeated) must not pass for a newer state below.
-    for (Peer& peer : peers_) {
-      peer.pending.EraseIf([this](const SlotKey& key) { return IsStale(key); });
-    }
-    const int64_t deadline = NowNs() + peer_timeout_;
-    int64_t next_publish = NowNs() + kRepublishNs;
-    for (;;) {
-      DrainStates();
-      for (int u = 0; u < n; ++u) {
-        if (have[u]) continue;
-        Peer& peer = peers_[u];
-        if (const std::vector<double>* positions = peer.pending.Find(want)) {
-          peer.last.assign(positions->begin(), positions->end());
-          SetPeerPositions(u, peer.last.data());
-          peer.pending.EraseThrough(want);
-          have[u] = true;
-          --missing;
-        }
-      }
-      if (missing == 0) return;
-      ThrowIfStopped();
-      bool expired = NowNs() >= deadline;
-      if (!expired) {
-        // States arrive in order per writer, so a usable newer one means ours will never come.
-        expired = true;
-        for (int u = 0; u < n; ++u) {
-          if (!have[u] && peers_[u].pending.empty()) expired = false;
-        }
-      }
-      if (expired) break;
-      if (NowNs() >= next_publish) {
-        WriteState(slot);
-        next_publish = NowNs() + kRepublishNs;
-      }
-      // Clamped at 0: time has passed since the deadline check, and Cyclone refuses a negative
-      // timeout (BAD_PARAMETER), which would end the worker on exactly the dead-peer path.
-      state_reader_.WaitForData(
-          std::max<dds_duration_t>(0, std::min<dds_duration_t>(kWaitSlice, deadline - NowNs())));
-    }
-    ++recorder_.trajectory().fallback_slots;
-    for (int u = 0; u < n; ++u) {
-      if (have[u]) continue;
-      ++timeouts_;
-      Peer& peer = peers_[u];
-      if (slot == 0 || peer.last.empty()) {
-        // A new episode starts anew: the previous episode's position says nothing.
-        peer.last.assign(2 * replicas_, 0.0f);
-        for (int r = 0; r < replicas_; ++r) {
-          peer.last[2 * r] = peer.centre[0];
-          peer.last[2 * r + 1] = peer.centre[1];
-        }
-      }
-      SetPeerPositions(u, peer.last.data());
-      LogOnce("timeout " + std::to_string(u),
-              "no UavState from uav " + std::to_string(u) + " of group " +
-                  std::to_string(o_.group) + " for episode " + std::to_string(episode_) + " slot " +
-                  std::to_string(slot) + "; using its last known position");
-    }
+    if (!exchange_.Gather(slot, all_pos_.data())) ++recorder_.trajectory().fallback_slots;
   }
 
   void PlayBatch(int64_t first, int64_t version, int64_t batch) {
     for (int r = 0; r < replicas_; ++r) episode_ids_[r] = first + r;
     episode_ = static_cast<uint32_t>(first);
-    needed_slot_ = 0;
+    exchange_.BeginEpisode(episode_);
     sub_.Reset(seed_, episode_ids_.data());
     Rng rng(rl::SamplingSeed(seed_, first, o_.uav));
     actor_.set_exploration(rl::ExplorationAt(cfg_, version));
@@ -670,8 +507,7 @@ class Worker {
       recorder_.RecordOutcome(t, reward_.data(), terms_.data());
     }
     recorder_.Finish(sub_);
-    played_.push_back(episode_);
-    if (played_.size() > 8) played_.pop_front();
+    exchange_.EndEpisode();
     PublishTrajectory(batch);
     ++batches_played_;
     PublishStatus();
@@ -682,7 +518,7 @@ class Worker {
     rl::Trajectory& t = recorder_.trajectory();
     if (sync_) {
       while (!held_.empty() && held_.front().batch <= batch - 1 - sync_lag_) held_.pop_front();
-      held_.push_back(Held{batch, t, NowNs()});
+      held_.push_back(Held{batch, t, MonotonicNs()});
     }
     Send(t);
     ++fragment_seq_;
@@ -695,7 +531,7 @@ class Worker {
     // Back-pressure past kMaxBlockingTime (the learner's reader is full) fails a write. In sync
     // mode the learner cannot move on without this batch, so it is retried (saying so); in async
     // mode it is given up and the learner counts a fragment_seq gap.
-    const int64_t since = NowNs();
+    const int64_t since = MonotonicNs();
     while (!trajectory_writer_.TryWrite(s)) {
       ThrowIfStopped();
       watch_.Poll();
@@ -718,7 +554,7 @@ class Worker {
     s.uav = o_.uav;
     s.episode = episode_;
     s.version = static_cast<uint32_t>(version_);
-    s.timeouts = static_cast<uint32_t>(timeouts_);
+    s.timeouts = static_cast<uint32_t>(exchange_.timeouts());
     s.batches = static_cast<uint32_t>(batches_played_);
     s.incarnation = incarnation_;
     transport::CopyString(s.waiting_for, sizeof s.waiting_for, waiting_for_);
@@ -743,10 +579,9 @@ class Worker {
   rl::TrajectoryRecorder recorder_;
   transport::Reader<uavmec_RunInfo> run_info_reader_;
   transport::Reader<uavmec_PolicyWeights> weights_reader_;
-  transport::Reader<uavmec_UavState> state_reader_;
   transport::WriterOwnership<uint64_t> weights_owner_;  // by learner incarnation
-  transport::WriterOwnership<uint32_t> state_owner_;    // by peer uav
-  transport::Writer<uavmec_UavState> state_writer_;
+  DdsStateLink state_link_;
+  PositionExchange exchange_;
   transport::Writer<uavmec_Trajectory> trajectory_writer_;
   transport::Writer<uavmec_WorkerStatus> status_writer_;
   LearnerWatch watch_;
@@ -755,7 +590,6 @@ class Worker {
   int64_t version_ = 0;
   bool have_weights_ = false;
   int64_t played_batch_ = -1;
-  std::vector<char> have_;  // Gather's "heard from peer u this slot"
   // The followed learner incarnation, the learners whose RunInfo passed, and the newest weights
   // of the others (candidates to follow once the followed one is gone).
   uint64_t incarnation_;
@@ -768,11 +602,7 @@ class Worker {
   std::string waiting_for_;
   int64_t next_status_ns_ = 0, next_wait_log_ns_ = 0;
   uint64_t fragment_seq_ = 0;
-  int64_t timeouts_ = 0;
   uint32_t episode_ = 0;
-  uint32_t needed_slot_ = 0;
-  std::deque<uint32_t> played_;  // the last few episode ids played (their states are stale)
-  std::vector<Peer> peers_;
   std::vector<double> all_pos_;  // [uav][replica][x, y]
   std::vector<double> own_pos_;
   std::vector<float> obs_, flight_, alloc_, reward_, terms_;

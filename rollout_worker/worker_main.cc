@@ -1,9 +1,9 @@
 // uavmec_worker: the rollout worker of one UAV of one world (group), fed with weights by the
 // learner over DDS. Exit codes: 0 done (learner finished, --max-batches, or a signal), 2 error,
 // 3 config mismatch with the learner, 4 no learner at the start, 5 stalled (run.stall_timeout_s).
-#include <CLI/CLI.hpp>
 #include <cstdio>
 
+#include "process/cli.h"
 #include "rollout_worker/worker.h"
 
 namespace {
@@ -36,29 +36,16 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(0.001, 86400.0))
       ->capture_default_str();
   app.add_flag("--quiet", o.quiet, "No per-batch lines");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  std::string log_level = "info";
+  uavmec::process::AddLogLevelOption(app, &log_level);
+  if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
+  uavmec::process::SetLogLevel(log_level);
   if (app.count("--seed")) o.seed = seed;
-  uavmec::transport::InstallStopHandlers();
   return uavmec::worker::RunWorker(o);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const uavmec::transport::Stopped&) {
-    std::fprintf(stderr, "uavmec_worker: stopped by signal\n");
-    return uavmec::transport::kExitOk;
-  } catch (const uavmec::transport::ExitError& e) {
-    std::fprintf(stderr, "uavmec_worker: %s\n", e.what());
-    return e.code();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavmec_worker: error: %s\n", e.what());
-    return uavmec::transport::kExitError;
-  }
+  return uavmec::process::ProcessMain("uavmec_worker", argc, argv, Run);
 }

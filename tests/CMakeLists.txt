@@ -13,11 +13,16 @@ function(uavmec_add_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
-  set(props TIMEOUT ${T_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_FILTER}"
+                       PROPERTIES TIMEOUT ${T_TIMEOUT})
   if(T_LABELS)
-    list(APPEND props LABELS "${T_LABELS}")
+    # gtest_discover_tests flattens its PROPERTIES ("LABELS a;b" would set a property "b"), so
+    # the labels are set by a script that runs after the discovered tests are defined.
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake
+         "foreach(t \${${name}_TESTS})\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\nendforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+                 ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_FILTER}" PROPERTIES ${props})
 endfunction()
 
 uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/world_test.cc
@@ -25,7 +30,6 @@ uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/wo
                 LIBS uavmec_sim uavmec_config)
 uavmec_add_test(config_test SOURCES config/config_test.cc LIBS uavmec_config)
 target_compile_definitions(config_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-find_package(nlohmann_json REQUIRED)
 uavmec_add_test(eval_test SOURCES eval/eval_test.cc eval/compare_test.cc
                 LIBS uavmec_evaluation nlohmann_json::nlohmann_json)
 
@@ -34,13 +38,15 @@ if(UAVMEC_BUILD_BENCHMARKS)
   target_link_libraries(uavmec_bench_sim PRIVATE uavmec_sim uavmec_config benchmark::benchmark)
 endif()
 
-foreach(part ${UAVMEC_PARTS} integration)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
+uavmec_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS uavmec_monitor_lib)
+uavmec_add_test(rollout_worker_test SOURCES rollout_worker/position_exchange_test.cc
+                LIBS uavmec_worker_lib)
+
+foreach(part nn rl transport integration)
+  add_subdirectory(${part})
 endforeach()
 
-if(UAVMEC_BUILD_BENCHMARKS AND TARGET uavmec_rl)
+if(UAVMEC_BUILD_BENCHMARKS)
   add_executable(uavmec_bench_learner bench/learner_bench.cc)
   target_link_libraries(uavmec_bench_learner PRIVATE uavmec_rl benchmark::benchmark)
 endif()

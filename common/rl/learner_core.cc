@@ -224,13 +224,17 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
   Round round;
   round.progress = {episodes_, config_.run().episodes()};
   std::vector<double> sums(kNumEpisodeFields, 0.0);
-  std::int64_t consumed_episodes = 0;
+  std::int64_t consumed_episodes = 0, lag_sum = 0, lag_max = 0, consumed = 0;
   for (int a : ready) {
     Round::Batch& b = round.batches.emplace_back();
     b.agent = a;
     for (int k = 0; k < per_agent; ++k) {
       const Trajectory& t = pending_[a][k];
       b.trajectories.push_back(&t);
+      const std::int64_t lag = versions_[a] - t.policy_version;
+      lag_sum += lag;
+      lag_max = std::max(lag_max, lag);
+      ++consumed;
       for (int r = 0; r < t.replicas; ++r) {
         for (int f = 0; f < kNumEpisodeFields; ++f) sums[f] += t.episode[r * kNumEpisodeFields + f];
       }
@@ -247,6 +251,8 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
   // A world episode is N UAV-episodes.
   const double world_episodes = static_cast<double>(consumed_episodes) / layout_.num_uavs;
   for (int f = 0; f < kNumEpisodeFields; ++f) last_episode_means_[f] = sums[f] / world_episodes;
+  last_lag_mean_ = static_cast<double>(lag_sum) / static_cast<double>(consumed);
+  last_lag_max_ = lag_max;
   uav_episodes_ += consumed_episodes;
   episodes_ = uav_episodes_ / layout_.num_uavs;
   ++updates_;

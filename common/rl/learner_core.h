@@ -86,6 +86,10 @@ class LearnerCore {
   // Per-episode figures of the trajectories consumed by the last UpdateReady, summed over UAVs
   // per episode and averaged over episodes: kNumEpisodeFields values.
   const std::vector<double>& last_episode_means() const { return last_episode_means_; }
+  // Policy lag of the trajectories the last UpdateReady consumed: the agent's version before
+  // that update minus the version that played each (mean and max; 0 before any update).
+  double last_policy_lag_mean() const { return last_lag_mean_; }
+  std::int64_t last_policy_lag_max() const { return last_lag_max_; }
 
   checkpoint::Checkpoint ToCheckpoint() const;
   // Restores everything a checkpoint holds; throws std::invalid_argument naming what does not
@@ -110,6 +114,8 @@ class LearnerCore {
   std::int64_t fallback_slots_ = 0;
   std::map<std::string, std::int64_t> drops_;
   std::vector<double> last_episode_means_;
+  double last_lag_mean_ = 0;
+  std::int64_t last_lag_max_ = 0;
   Rng rng_;
 };
 

@@ -39,6 +39,8 @@ RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateS
   m.mean_stats = AverageStats(stats);
   for (const auto& [cause, n] : core.drops()) m.drops += n;
   m.fallback_slots = core.fallback_slots();
+  m.policy_lag_mean = core.last_policy_lag_mean();
+  m.policy_lag_max = core.last_policy_lag_max();
   return m;
 }
 
@@ -52,7 +54,7 @@ MetricsWriter::MetricsWriter(const std::string& path, bool append,
   if (!append || !exists) {
     std::fputs(kRunColumns, file_);
     for (const auto& c : algorithm_columns_) std::fprintf(file_, ",%s", c.c_str());
-    std::fputs(",drops,fallback_slots\n", file_);
+    std::fputs(",drops,fallback_slots,policy_lag_mean,policy_lag_max\n", file_);
   }
   std::fflush(file_);
 }
@@ -70,8 +72,9 @@ void MetricsWriter::Write(const RoundMetrics& m) {
   for (const auto& c : algorithm_columns_) {
     std::fprintf(file_, ",%.6g", m.mean_stats.Has(c) ? m.mean_stats.Get(c) : 0.0);
   }
-  std::fprintf(file_, ",%lld,%lld\n", static_cast<long long>(m.drops),
-               static_cast<long long>(m.fallback_slots));
+  std::fprintf(file_, ",%lld,%lld,%.4g,%lld\n", static_cast<long long>(m.drops),
+               static_cast<long long>(m.fallback_slots), m.policy_lag_mean,
+               static_cast<long long>(m.policy_lag_max));
   std::fflush(file_);
 }
 
@@ -102,7 +105,8 @@ std::string ProgressLine(const RoundMetrics& m, std::int64_t total_episodes) {
                        figure("alpha"));
   }
   if (n > 0 && n < static_cast<int>(sizeof buf)) {
-    std::snprintf(buf + n, sizeof buf - n, "  drops %lld", static_cast<long long>(m.drops));
+    std::snprintf(buf + n, sizeof buf - n, "  lag %.2f/%lld  drops %lld", m.policy_lag_mean,
+                  static_cast<long long>(m.policy_lag_max), static_cast<long long>(m.drops));
   }
   return buf;
 }

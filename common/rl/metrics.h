@@ -20,6 +20,9 @@ struct RoundMetrics {
   // Slots played on a fallback peer position so far (LearnerCore::fallback_slots): a sync run
   // is on the bit-reproducible path while this column is 0.
   std::int64_t fallback_slots = 0;
+  // LearnerCore::last_policy_lag_mean / _max of this round.
+  double policy_lag_mean = 0;
+  std::int64_t policy_lag_max = 0;
 };
 
 // Averages the per-agent stats of one round, figure by figure; samples are summed.

@@ -254,4 +254,40 @@ void CopyString(char* dst, std::size_t size, const std::string& src) {
   dst[n] = '\0';
 }
 
+std::vector<std::string> FillDropCounters(const std::map<std::string, std::int64_t>& drops,
+                                          uavmec_LearnerStatus* status) {
+  const std::map<std::string, uint32_t uavmec_LearnerStatus::*> field = {
+      {"stale", &uavmec_LearnerStatus::dropped_stale},
+      {"future", &uavmec_LearnerStatus::dropped_future},
+      {"dims", &uavmec_LearnerStatus::dropped_dims},
+      {"range", &uavmec_LearnerStatus::dropped_range},
+      {"uav", &uavmec_LearnerStatus::dropped_range},
+      {"group", &uavmec_LearnerStatus::dropped_range},
+      {"non_finite", &uavmec_LearnerStatus::dropped_non_finite},
+      {"run", &uavmec_LearnerStatus::dropped_run},
+      {"incomplete_world", &uavmec_LearnerStatus::dropped_incomplete_world},
+      {"duplicate", &uavmec_LearnerStatus::dropped_duplicate},
+      {"impostor", &uavmec_LearnerStatus::dropped_impostor},
+      {"expert_impostor", &uavmec_LearnerStatus::dropped_impostor},
+      {"expert_dims", &uavmec_LearnerStatus::dropped_expert},
+      {"expert_range", &uavmec_LearnerStatus::dropped_expert},
+      {"expert_non_finite", &uavmec_LearnerStatus::dropped_expert},
+      {"expert_uav", &uavmec_LearnerStatus::dropped_expert},
+      {"expert_overflow", &uavmec_LearnerStatus::dropped_expert_overflow},
+  };
+  for (const auto& [cause, member] : field) status->*member = 0;
+  std::vector<std::string> unknown;
+  for (const auto& [cause, n] : drops) {
+    const auto it = field.find(cause);
+    if (it == field.end()) {
+      unknown.push_back(cause);
+      continue;
+    }
+    // A uint32 counter saturates rather than wraps.
+    const std::int64_t sum = static_cast<std::int64_t>(status->*(it->second)) + n;
+    status->*(it->second) = static_cast<uint32_t>(std::min<std::int64_t>(sum, UINT32_MAX));
+  }
+  return unknown;
+}
+
 }  // namespace uavmec::transport

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -72,5 +73,14 @@ void BindUavState(uint32_t group, uint32_t uav, uint32_t episode, uint32_t slot,
 // Copies `src` into a fixed char array of the IDL (a process id, a run id), truncated to fit and
 // always NUL-terminated.
 void CopyString(char* dst, std::size_t size, const std::string& src);
+
+// The learner's drop counts by cause (rl::LearnerCore::drops(): the core's causes and the DDS
+// learner's) into LearnerStatus's dropped_* fields, each cause into exactly one field
+// (uav / group / range -> dropped_range; expert_dims / expert_range / expert_non_finite /
+// expert_uav -> dropped_expert; impostor / expert_impostor -> dropped_impostor). Returns the
+// causes it has no field for (none for the causes this build counts; a checkpoint from another
+// build may bring one), which the caller reports.
+std::vector<std::string> FillDropCounters(const std::map<std::string, std::int64_t>& drops,
+                                          uavmec_LearnerStatus* status);
 
 }  // namespace uavmec::transport

@@ -113,6 +113,13 @@ Subscriber::Subscriber(const Participant& participant, std::string_view partitio
                          "dds_create_subscriber"));
 }
 
+Subscriber::Subscriber(const Participant& participant, AllRuns) : partition_("*") {
+  Qos qos;
+  dds_qset_partition1(qos.get(), "*");
+  entity_ = Entity(Check(dds_create_subscriber(participant.handle(), qos.get(), nullptr),
+                         "dds_create_subscriber(*)"));
+}
+
 RunSession::RunSession(std::string_view run_name, dds_domainid_t domain)
     : participant_(domain),
       publisher_(participant_, run_name),

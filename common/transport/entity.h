@@ -61,11 +61,17 @@ class Publisher {
   std::string partition_;
 };
 
+// Tag for a subscriber in every run's partition.
+struct AllRuns {};
+
 // A subscriber whose readers live in the one partition `partition` (the run name).
 class Subscriber {
  public:
   // Throws as Publisher does.
   Subscriber(const Participant& participant, std::string_view partition);
+  // Readers in every partition (the DDS wildcard "*"), for monitors: only a reader may match
+  // across runs, so no process of a run ever gets a sample from another through this.
+  Subscriber(const Participant& participant, AllRuns);
   dds_entity_t handle() const { return entity_.handle(); }
   const std::string& partition() const { return partition_; }
 

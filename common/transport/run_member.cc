@@ -10,6 +10,7 @@
 #include <cstring>
 #include <set>
 
+#include "base/clock.h"
 #include "config/config.h"
 #include "transport/sequence.h"
 #include "transport/validate.h"
@@ -17,19 +18,9 @@
 namespace uavmec::transport {
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-
-void OnSignal(int) { g_stop = 1; }
-
 // Waits are sliced so that a signal ends them within this long.
 constexpr dds_duration_t kWaitSlice = DDS_MSECS(50);
 constexpr int64_t kRefusalGraceNs = 2'000'000'000;
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
 
@@ -84,21 +75,6 @@ bool FirstDifference(const google::protobuf::Message& a, const google::protobuf:
 
 }  // namespace
 
-void InstallStopHandlers() {
-  struct sigaction sa;
-  std::memset(&sa, 0, sizeof sa);
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
-bool StopRequested() { return g_stop != 0; }
-
-void ThrowIfStopped() {
-  if (StopRequested()) throw Stopped();
-}
-
 std::string ConfigDifference(const config::RunConfig& mine, const config::RunConfig& learners) {
   std::string out;
   FirstDifference(mine, learners, "", &out);
@@ -114,9 +90,9 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
   std::string refusal;
   int64_t refused_ns = 0;
   std::set<std::string> logged;
-  const int64_t deadline = NowNs() + Seconds(timeout_s);
+  const int64_t deadline = MonotonicNs() + Seconds(timeout_s);
   while (!got) {
-    ThrowIfStopped();
+    process::ThrowIfStopped();
     // RunInfo has no sequences (its strings are inline arrays), so a plain copy owns everything.
     reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
       if (got) return;
@@ -136,7 +112,7 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
         return;
       }
       refusal = why;
-      refused_ns = NowNs();
+      refused_ns = MonotonicNs();
       if (logged.insert(why).second) {
         spdlog::warn("passing over a RunInfo from {}: {}", std::string(s.learner_id), why);
       }
@@ -144,16 +120,17 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
     if (got) break;
     // The real learner's RunInfo comes with the same discovery as a stranger's: a refusal that
     // nothing better followed within the grace is the answer.
-    if (!refusal.empty() && NowNs() - refused_ns >= kRefusalGraceNs) {
-      throw ExitError(kExitConfigMismatch, refusal);
+    if (!refusal.empty() && MonotonicNs() - refused_ns >= kRefusalGraceNs) {
+      throw process::ExitError(process::kExitConfigMismatch, refusal);
     }
-    if (NowNs() >= deadline) {
-      if (!refusal.empty()) throw ExitError(kExitConfigMismatch, refusal);
-      throw ExitError(kExitLearnerGone,
-                      "no RunInfo for run '" + run + "' on domain " + std::to_string(domain) +
-                          " within " + std::to_string(static_cast<int>(timeout_s)) +
-                          " s: is the learner running with the same --run, --domain and "
-                          "CYCLONEDDS_URI?");
+    if (MonotonicNs() >= deadline) {
+      if (!refusal.empty()) throw process::ExitError(process::kExitConfigMismatch, refusal);
+      throw process::ExitError(process::kExitLearnerGone,
+                               "no RunInfo for run '" + run + "' on domain " +
+                                   std::to_string(domain) + " within " +
+                                   std::to_string(static_cast<int>(timeout_s)) +
+                                   " s: is the learner running with the same --run, --domain and "
+                                   "CYCLONEDDS_URI?");
     }
     reader.WaitForData(kWaitSlice);
   }
@@ -195,11 +172,11 @@ std::string ConfigMismatch(const config::RunConfig& mine, const uavmec_RunInfo& 
 
 void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) {
   const std::string mismatch = ConfigMismatch(mine, info);
-  if (!mismatch.empty()) throw ExitError(kExitConfigMismatch, mismatch);
+  if (!mismatch.empty()) throw process::ExitError(process::kExitConfigMismatch, mismatch);
 }
 
 LearnerWatch::LearnerWatch(const RunSession& session)
-    : reader_(session.subscriber()), last_heard_ns_(NowNs()) {}
+    : reader_(session.subscriber()), last_heard_ns_(MonotonicNs()) {}
 
 void LearnerWatch::Follow(uint64_t incarnation) {
   if (following_ && incarnation == incarnation_) return;
@@ -208,14 +185,14 @@ void LearnerWatch::Follow(uint64_t incarnation) {
   finished_ = expert_full_ = false;
   waiting_batch_ = -1;
   missing_.clear();
-  last_heard_ns_ = NowNs();
+  last_heard_ns_ = MonotonicNs();
 }
 
 void LearnerWatch::Poll() {
   reader_.Take([this](const uavmec_LearnerStatus& s, const dds_sample_info_t&) {
-    heard_ns_[s.incarnation] = NowNs();
+    heard_ns_[s.incarnation] = MonotonicNs();
     if (following_ && s.incarnation != incarnation_) return;
-    last_heard_ns_ = NowNs();
+    last_heard_ns_ = MonotonicNs();
     if (s.finished) finished_ = true;
     expert_full_ = s.expert_full;
     waiting_batch_ = s.waiting_batch;
@@ -224,13 +201,13 @@ void LearnerWatch::Poll() {
   });
 }
 
-double LearnerWatch::SilentFor() const { return (NowNs() - last_heard_ns_) * 1e-9; }
+double LearnerWatch::SilentFor() const { return (MonotonicNs() - last_heard_ns_) * 1e-9; }
 
-void LearnerWatch::Rearm() { last_heard_ns_ = NowNs(); }
+void LearnerWatch::Rearm() { last_heard_ns_ = MonotonicNs(); }
 
 bool LearnerWatch::Alive(uint64_t incarnation) const {
   const auto it = heard_ns_.find(incarnation);
-  return it != heard_ns_.end() && (NowNs() - it->second) * 1e-9 < kLearnerHeardS;
+  return it != heard_ns_.end() && (MonotonicNs() - it->second) * 1e-9 < kLearnerHeardS;
 }
 
 bool LearnerWatch::Missing(uint32_t group, uint32_t uav, uint32_t num_uavs) const {

@@ -1,6 +1,6 @@
 // What every process that joins a run beside the learner shares (the rollout worker and the
-// expert generator): exit codes, stop signals, joining a run (RunInfo and the config check) and
-// watching the learner's liveness and finished flag.
+// expert generator): joining a run (RunInfo and the config check) and watching the learner's
+// liveness and finished flag. Exit codes and stop signals are process/process.h's.
 #pragma once
 
 #include <cstdint>
@@ -11,46 +11,16 @@
 #include <string>
 
 #include "config.pb.h"
+#include "process/process.h"
 #include "transport/endpoint.h"
 #include "uavmec.h"
 
 namespace uavmec::transport {
 
-// Process exit codes of every uavmec process (docs/operations.md, "Exit codes").
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitError = 2;           // bad flags, unreadable config, DDS failure
-inline constexpr int kExitConfigMismatch = 3;  // RunInfo disagrees with this process's config
-inline constexpr int kExitLearnerGone = 4;     // no RunInfo within --learner-timeout at the start
-inline constexpr int kExitStalled = 5;         // no progress for run.stall_timeout_s
-inline constexpr int kExitAnotherLearner = 6;  // the learner: another one is running this run
-
 // How often a process that waits says what it waits for (log line and status topic).
 inline constexpr double kWaitReportS = 5;
 // A learner not heard for this long is taken for gone (when another one stands by).
 inline constexpr double kLearnerHeardS = 3;
-
-// A failure that ends the process with `code()`; what() is the message for stderr.
-class ExitError : public std::runtime_error {
- public:
-  ExitError(int code, const std::string& message) : std::runtime_error(message), code_(code) {}
-  int code() const { return code_; }
-
- private:
-  int code_;
-};
-
-// Thrown out of any wait once SIGINT or SIGTERM arrived: the process unwinds (DDS entities are
-// deleted by RAII) and exits 0 without finishing its batch.
-class Stopped : public std::exception {
- public:
-  const char* what() const noexcept override { return "stopped by signal"; }
-};
-
-// SIGINT / SIGTERM set a flag that StopRequested reads; no SA_RESTART, so sleeps end early.
-void InstallStopHandlers();
-bool StopRequested();
-// Throws Stopped if StopRequested().
-void ThrowIfStopped();
 
 // The first field (in declaration order, depth first) whose value differs, as
 // "scenario.num_sds is 50 here, 100 at the learner"; empty if none does.

@@ -1,3 +1,12 @@
+# Programs the tests run beside ours: missing ones fail here, naming their Debian package, rather
+# than as a test failure far from the cause (deploy/setup.sh installs them).
+find_program(UAVMEC_RSVG_CONVERT rsvg-convert)
+find_program(UAVMEC_IP ip)
+if(NOT UAVMEC_RSVG_CONVERT OR NOT UAVMEC_IP)
+  message(FATAL_ERROR "the integration tests need rsvg-convert (package librsvg2-bin) and ip "
+                      "(package iproute2); deploy/setup.sh installs them")
+endif()
+
 # Real processes over real DDS (loopback profile). Each test starts its own learner and workers.
 uavmec_add_test(integration_test SOURCES integration_test.cc
                 LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
@@ -58,10 +67,12 @@ foreach(t security_test security_refusal_test)
   target_compile_definitions(${t} PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   add_dependencies(${t} uavmec_learner uavmec_worker uavmec_security_peer)
-  # gtest_discover_tests unquotes a PROPERTIES list, so uavmec_add_test keeps only the first
-  # label; the full list is set again once the tests are discovered (-L security, -LE slow).
-  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${t}_labels.cmake
-       "foreach(t \${${t}_TESTS})\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\nendforeach()\n")
-  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
-               ${CMAKE_CURRENT_BINARY_DIR}/${t}_labels.cmake)
 endforeach()
+
+# uavmec_monitor list / status / echo against a live run, and a killed worker marked LOST.
+uavmec_add_test(monitor_it_test SOURCES monitor_it_test.cc
+                LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
+                TIMEOUT 120)
+target_compile_definitions(monitor_it_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(monitor_it_test uavmec_learner uavmec_worker uavmec_monitor)

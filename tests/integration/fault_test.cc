@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "config/config.h"
@@ -172,8 +173,17 @@ TEST_F(Integration, FallbackPositionsAreReportedAsLeavingTheReproduciblePath) {
   std::string header, line, last;
   std::getline(metrics, header);
   while (std::getline(metrics, line)) last = line;
-  ASSERT_TRUE(Contains(header, ",fallback_slots")) << header;
-  EXPECT_NE(last.substr(last.rfind(',') + 1), "0") << last;
+  auto fields = [](const std::string& csv) {
+    std::vector<std::string> out;
+    std::stringstream in(csv);
+    for (std::string f; std::getline(in, f, ',');) out.push_back(f);
+    return out;
+  };
+  const auto names = fields(header), values = fields(last);
+  const auto column = std::find(names.begin(), names.end(), "fallback_slots");
+  ASSERT_NE(column, names.end()) << header;
+  ASSERT_EQ(values.size(), names.size()) << last;
+  EXPECT_NE(values[column - names.begin()], "0") << last;
 }
 
 // The run's RunInfo as a stranger in the partition sees it.

@@ -118,7 +118,7 @@ finish_run() {
 hash_of() { "$bin/uavmec_checkpoint_hash" "$1" 2>/dev/null || echo "none"; }
 batches_of() {
   local n
-  n=$(grep -cE '\] batch [0-9]+: ' "$1" 2>/dev/null) || true
+  n=$(grep -cE 'info: batch [0-9]+: ' "$1" 2>/dev/null) || true
   echo "${n:-0}"
 }
 # The last exit code run_hosts.sh logged for process $2 of scenario $1, "?" if none.

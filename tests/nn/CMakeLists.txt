@@ -7,12 +7,19 @@ if(UAVMEC_BUILD_BENCHMARKS)
   target_link_libraries(uavmec_bench_nn PRIVATE uavmec_nn benchmark::benchmark)
 endif()
 
-# The nn sources again, built with Eigen's allocation guard and assertions on (also in Release).
-set(NN_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../../common/nn)
-uavmec_add_test(nn_no_malloc_test
-  SOURCES no_malloc_test.cc ${NN_SRC}/init.cc ${NN_SRC}/mlp.cc ${NN_SRC}/optimizer.cc
-          ${NN_SRC}/distributions.cc ${NN_SRC}/normalizer.cc
-  LIBS Eigen3::Eigen Boost::boost uavmec_base)
-target_include_directories(nn_no_malloc_test PRIVATE ${NN_SRC}/..)
-target_compile_definitions(nn_no_malloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-target_compile_options(nn_no_malloc_test PRIVATE -UNDEBUG)
+# Eigen's allocation guard needs EIGEN_RUNTIME_NO_MALLOC and assertions in the nn code. Release
+# builds the nn sources a second time that way; Sanitize has assertions on already, so there the
+# whole build defines the guard (top-level CMakeLists.txt) and the test links the library itself,
+# which spares the slowest double compile of the sanitizer pass.
+if(CMAKE_BUILD_TYPE STREQUAL "Sanitize")
+  uavmec_add_test(nn_no_malloc_test SOURCES no_malloc_test.cc LIBS uavmec_nn)
+else()
+  set(NN_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../../common/nn)
+  uavmec_add_test(nn_no_malloc_test
+    SOURCES no_malloc_test.cc ${NN_SRC}/init.cc ${NN_SRC}/mlp.cc ${NN_SRC}/optimizer.cc
+            ${NN_SRC}/distributions.cc ${NN_SRC}/normalizer.cc
+    LIBS Eigen3::Eigen Boost::boost uavmec_base)
+  target_include_directories(nn_no_malloc_test PRIVATE ${NN_SRC}/..)
+  target_compile_definitions(nn_no_malloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(nn_no_malloc_test PRIVATE -UNDEBUG)
+endif()

@@ -1,4 +1,5 @@
-// metrics.csv: the drops and the fallback slots close every row, under the header's names.
+// metrics.csv: the drops, the fallback slots and the policy lag close every row, under the
+// header's names.
 #include "rl/metrics.h"
 
 #include <gtest/gtest.h>
@@ -57,14 +58,51 @@ TEST(Metrics, RowsEndWithDropsAndTheCoresFallbackSlots) {
   EXPECT_FALSE(std::getline(in, extra));
   std::remove(path.c_str());
 
-  const std::string tail = ",value_loss,kl,drops,fallback_slots";
+  const std::string tail = ",value_loss,kl,drops,fallback_slots,policy_lag_mean,policy_lag_max";
   ASSERT_GE(header.size(), tail.size());
   EXPECT_EQ(header.substr(header.size() - tail.size()), tail) << header;
   const auto names = Fields(header), values = Fields(row);
-  ASSERT_EQ(names.size(), 14u + 2 + 2);  // the run's 14 columns, the algorithm's, drops, fallback
+  // The run's 14 columns, the algorithm's, drops, fallback, the two lags.
+  ASSERT_EQ(names.size(), 14u + 2 + 2 + 2);
   ASSERT_EQ(values.size(), names.size()) << row;
-  EXPECT_EQ(values[names.size() - 1], "11");
-  EXPECT_EQ(values[names.size() - 2], "3");
+  EXPECT_EQ(values[names.size() - 3], "11");
+  EXPECT_EQ(values[names.size() - 4], "3");
+}
+
+// Async: two UAVs played batch 1 with version 0 while the learner was at 1 (lag 1), two with
+// version 1 (lag 0): mean 0.5, max 1, in the round's metrics and its row.
+TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {
+  LearnerCore core(WithAlgorithm(SmallConfig("run { sync: false }"), "ppo"));
+  for (auto& t : Rollout(core, 0)) ASSERT_EQ(core.AddTrajectory(std::move(t)), "");
+  ASSERT_FALSE(core.UpdateReady().empty());
+  EXPECT_EQ(core.last_policy_lag_mean(), 0.0);
+  EXPECT_EQ(core.last_policy_lag_max(), 0);
+  auto batch = Rollout(core, 1);
+  ASSERT_EQ(batch.size(), 4u);
+  batch[0].policy_version = 0;
+  batch[2].policy_version = 0;
+  for (auto& t : batch) ASSERT_EQ(core.AddTrajectory(std::move(t)), "");
+  ASSERT_EQ(core.UpdateReady().size(), 4u);
+  EXPECT_DOUBLE_EQ(core.last_policy_lag_mean(), 0.5);
+  EXPECT_EQ(core.last_policy_lag_max(), 1);
+  const RoundMetrics m = MakeRoundMetrics(core, {}, 1.0, 0);
+  EXPECT_DOUBLE_EQ(m.policy_lag_mean, 0.5);
+  EXPECT_EQ(m.policy_lag_max, 1);
+  const std::string path =
+      ::testing::TempDir() + "/uavmec_metrics_lag_" + std::to_string(getpid()) + ".csv";
+  {
+    MetricsWriter writer(path, false, {});
+    writer.Write(m);
+  }
+  std::ifstream in(path);
+  std::string header, row;
+  ASSERT_TRUE(std::getline(in, header));
+  ASSERT_TRUE(std::getline(in, row));
+  std::remove(path.c_str());
+  const auto values = Fields(row);
+  ASSERT_GE(values.size(), 2u);
+  EXPECT_EQ(values[values.size() - 2], "0.5");
+  EXPECT_EQ(values[values.size() - 1], "1");
 }
 
 }  // namespace

@@ -249,3 +249,54 @@ TEST(ConvertTest, TrajectoryOverDds) {
 
 }  // namespace
 }  // namespace uavmec::transport
+
+namespace uavmec::transport {
+namespace {
+
+// Every cause the learner counts lands in one field, the sums of the folded ones add up, and a
+// cause with no field is returned rather than folded into another.
+TEST(FillDropCounters, EveryCauseHasOneFieldAndUnknownOnesAreReturned) {
+  const std::map<std::string, std::int64_t> drops = {{"stale", 1},
+                                                     {"future", 2},
+                                                     {"dims", 3},
+                                                     {"range", 4},
+                                                     {"uav", 5},
+                                                     {"group", 6},
+                                                     {"non_finite", 7},
+                                                     {"run", 8},
+                                                     {"incomplete_world", 9},
+                                                     {"duplicate", 10},
+                                                     {"impostor", 11},
+                                                     {"expert_impostor", 12},
+                                                     {"expert_dims", 13},
+                                                     {"expert_range", 14},
+                                                     {"expert_non_finite", 15},
+                                                     {"expert_uav", 16},
+                                                     {"expert_overflow", 17},
+                                                     {"from_the_future", 18}};
+  uavmec_LearnerStatus s{};
+  s.dropped_stale = 99;  // stale values are overwritten, not added to
+  const std::vector<std::string> unknown = FillDropCounters(drops, &s);
+  EXPECT_EQ(unknown, std::vector<std::string>{"from_the_future"});
+  EXPECT_EQ(s.dropped_stale, 1u);
+  EXPECT_EQ(s.dropped_future, 2u);
+  EXPECT_EQ(s.dropped_dims, 3u);
+  EXPECT_EQ(s.dropped_range, 4u + 5 + 6);
+  EXPECT_EQ(s.dropped_non_finite, 7u);
+  EXPECT_EQ(s.dropped_run, 8u);
+  EXPECT_EQ(s.dropped_incomplete_world, 9u);
+  EXPECT_EQ(s.dropped_duplicate, 10u);
+  EXPECT_EQ(s.dropped_impostor, 11u + 12);
+  EXPECT_EQ(s.dropped_expert, 13u + 14 + 15 + 16);
+  EXPECT_EQ(s.dropped_expert_overflow, 17u);
+  EXPECT_EQ(s.fragment_gaps, 0u);  // not a drop cause: the learner counts gaps itself
+}
+
+TEST(FillDropCounters, SaturatesInsteadOfWrapping) {
+  uavmec_LearnerStatus s{};
+  FillDropCounters({{"uav", 4000000000}, {"group", 4000000000}}, &s);
+  EXPECT_EQ(s.dropped_range, UINT32_MAX);
+}
+
+}  // namespace
+}  // namespace uavmec::transport

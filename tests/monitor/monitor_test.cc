@@ -1,0 +1,253 @@
+// The monitor's rules without DDS: endpoint matching, the status board's states and rates, the
+// JSON summaries.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "monitor/discovery.h"
+#include "monitor/sample_json.h"
+#include "monitor/status_board.h"
+
+namespace uavmec::monitor {
+namespace {
+
+Endpoint MakeEndpoint(bool writer, const std::string& partition = "run-a") {
+  Endpoint e;
+  e.writer = writer;
+  e.topic = "Trajectory";
+  e.type = "uavmec::Trajectory";
+  e.partitions = {partition};
+  e.qos.reliable = true;
+  return e;
+}
+
+TEST(Discovery, RolesComeFromTheExecutableName) {
+  EXPECT_EQ(RoleOf("/usr/local/bin/uavmec_learner"), "learner");
+  EXPECT_EQ(RoleOf("uavmec_worker"), "worker");
+  EXPECT_EQ(RoleOf("uavmec_expert"), "expert");
+  EXPECT_EQ(RoleOf("uavmec_monitor"), "monitor");
+  EXPECT_EQ(RoleOf("ddsperf"), "other");
+  EXPECT_EQ(RoleOf("uavmec_workerx"), "other");
+}
+
+TEST(Discovery, PartitionsMatchExactlyOrByWildcardOnEitherSide) {
+  EXPECT_TRUE(PartitionsMatch({"run-a"}, {"run-a"}));
+  EXPECT_FALSE(PartitionsMatch({"run-a"}, {"run-b"}));
+  EXPECT_TRUE(PartitionsMatch({"*"}, {"run-b"}));
+  EXPECT_TRUE(PartitionsMatch({"run-b"}, {"run-?"}));
+  EXPECT_FALSE(PartitionsMatch({"run-a"}, {}));  // {} is the default partition ""
+  EXPECT_TRUE(PartitionsMatch({}, {""}));
+  EXPECT_TRUE(PartitionsMatch({"x", "run-a"}, {"run-a"}));
+}
+
+TEST(Discovery, RequestedOfferedRules) {
+  const Endpoint w = MakeEndpoint(true), r = MakeEndpoint(false);
+  EXPECT_EQ(WhyIncompatible(w, r), "");
+  {
+    Endpoint be = w;
+    be.qos.reliable = false;
+    EXPECT_NE(WhyIncompatible(be, r).find("reliability"), std::string::npos);
+    Endpoint be_reader = r;
+    be_reader.qos.reliable = false;
+    EXPECT_EQ(WhyIncompatible(w, be_reader), "");  // a best-effort reader takes a reliable writer
+  }
+  {
+    Endpoint tl = r;
+    tl.qos.durability = DDS_DURABILITY_TRANSIENT_LOCAL;
+    EXPECT_NE(WhyIncompatible(w, tl).find("durability: volatile offered, transient-local"),
+              std::string::npos);
+    Endpoint tlw = w;
+    tlw.qos.durability = DDS_DURABILITY_TRANSIENT_LOCAL;
+    EXPECT_EQ(WhyIncompatible(tlw, r), "");
+  }
+  {
+    Endpoint dr = r;
+    dr.qos.deadline_s = 1;
+    EXPECT_NE(WhyIncompatible(w, dr).find("deadline"), std::string::npos);  // infinite offered
+    Endpoint dw = w;
+    dw.qos.deadline_s = 0.5;
+    EXPECT_EQ(WhyIncompatible(dw, dr), "");
+    dw.qos.deadline_s = 2;
+    EXPECT_NE(WhyIncompatible(dw, dr).find("deadline"), std::string::npos);
+  }
+  {
+    Endpoint lr = r;
+    lr.qos.lease_s = 1;
+    Endpoint lw = w;
+    lw.qos.lease_s = 1;
+    EXPECT_EQ(WhyIncompatible(lw, lr), "");
+    lw.qos.lease_s = 10;
+    EXPECT_NE(WhyIncompatible(lw, lr).find("lease"), std::string::npos);
+  }
+  {
+    Endpoint other = r;
+    other.type = "uavmec::Other";
+    EXPECT_NE(WhyIncompatible(w, other).find("type"), std::string::npos);
+  }
+}
+
+TEST(Discovery, MismatchesArePairsOfOneTopicInACommonPartition) {
+  ParticipantInfo learner{"aa", "h1", "uavmec_learner", 10, "learner", {}};
+  ParticipantInfo worker{"bb", "h2", "uavmec_worker", 20, "worker", {}};
+  Endpoint reader = MakeEndpoint(false);
+  Endpoint writer = MakeEndpoint(true);
+  writer.qos.reliable = false;  // a best-effort writer for a reliable reader: mismatch
+  learner.endpoints = {reader};
+  worker.endpoints = {writer};
+  auto m = FindMismatches({learner, worker});
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].writer_guid, "bb");
+  EXPECT_EQ(m[0].reader_guid, "aa");
+  EXPECT_EQ(m[0].topic, "Trajectory");
+  worker.endpoints[0].partitions = {"run-b"};  // another run: the two never meet
+  EXPECT_TRUE(FindMismatches({learner, worker}).empty());
+  worker.endpoints[0].partitions = {"run-a"};
+  worker.endpoints[0].topic = "UavState";  // another topic
+  EXPECT_TRUE(FindMismatches({learner, worker}).empty());
+  const std::string text = FormatListing({learner, worker}, m);
+  EXPECT_NE(text.find("learner  uavmec_learner  host h1  pid 10"), std::string::npos) << text;
+  EXPECT_NE(text.find("QoS mismatch on Trajectory: writer of worker 20@h2, reader of learner "
+                      "10@h1: reliability"),
+            std::string::npos)
+      << text;
+}
+
+TEST(Discovery, OfRunKeepsOnlyThatRunsEndpoints) {
+  ParticipantInfo a{"aa", "h", "uavmec_worker", 1, "worker", {MakeEndpoint(true, "run-a")}};
+  ParticipantInfo b{"bb", "h", "uavmec_worker", 2, "worker", {MakeEndpoint(true, "run-b")}};
+  a.endpoints.push_back(MakeEndpoint(false, "run-b"));
+  const auto of_a = OfRun({a, b}, "run-a");
+  ASSERT_EQ(of_a.size(), 1u);
+  EXPECT_EQ(of_a[0].guid, "aa");
+  EXPECT_EQ(of_a[0].endpoints.size(), 1u);
+  EXPECT_EQ(OfRun({a, b}, "").size(), 2u);
+  EXPECT_EQ(OfRun({a, b}, "run-b").size(), 2u);
+}
+
+uavmec_WorkerStatus Worker(const char* id, unsigned group, unsigned uav) {
+  uavmec_WorkerStatus w;
+  std::memset(&w, 0, sizeof w);
+  std::strcpy(w.process_id, id);
+  std::strcpy(w.run_id, "run-a");
+  w.group = group;
+  w.uav = uav;
+  w.version = 7;
+  w.batches = 8;
+  w.timeouts = 3;
+  return w;
+}
+
+uavmec_LearnerStatus Learner(unsigned episodes) {
+  uavmec_LearnerStatus s;
+  std::memset(&s, 0, sizeof s);
+  std::strcpy(s.process_id, "learner@h1:10");
+  std::strcpy(s.run_id, "run-a");
+  s.episodes = episodes;
+  s.version = 5;
+  s.expert_samples = 48;
+  s.expert_capacity = 480;
+  s.dropped_stale = 2;
+  s.dropped_expert_overflow = 9;
+  s.policy_lag_mean = 0.5f;
+  s.policy_lag_max = 1;
+  s.reproducible = true;
+  return s;
+}
+
+TEST(StatusBoard, WorkersAreLiveThenQuietThenLostAndBackOnANewSample) {
+  StatusBoard board;
+  board.OnWorker(Worker("worker@h2:20", 0, 1), 100.0);
+  EXPECT_EQ(board.StateOf("worker@h2:20", 100.0 + kQuietS - 0.1), "live");
+  EXPECT_EQ(board.StateOf("worker@h2:20", 100.0 + kQuietS + 0.1), "quiet");
+  board.OnLost("worker@h2:20", 101.0);
+  EXPECT_EQ(board.StateOf("worker@h2:20", 101.0), "LOST");
+  EXPECT_EQ(board.StateOf("nobody", 101.0), "");
+  board.OnWorker(Worker("worker@h2:20", 0, 1), 102.0);
+  EXPECT_EQ(board.StateOf("worker@h2:20", 102.0), "live");
+}
+
+TEST(StatusBoard, EpisodesPerSecondOverTheWindow) {
+  StatusBoard board;
+  board.OnLearner(Learner(100), 10.0);
+  EXPECT_EQ(board.EpisodesPerSecond("learner@h1:10"), 0.0);
+  board.OnLearner(Learner(150), 10.0 + kRateWindowS / 2);  // window not passed yet
+  EXPECT_EQ(board.EpisodesPerSecond("learner@h1:10"), 0.0);
+  board.OnLearner(Learner(300), 10.0 + 2 * kRateWindowS);  // 200 episodes in 2 windows
+  EXPECT_DOUBLE_EQ(board.EpisodesPerSecond("learner@h1:10"), 200 / (2 * kRateWindowS));
+}
+
+TEST(StatusBoard, RenderShowsEveryProcessWithItsFigures) {
+  StatusBoard board;
+  board.OnLearner(Learner(480), 10.0);
+  board.OnWorker(Worker("worker@h3:31", 1, 0), 10.0);
+  board.OnWorker(Worker("worker@h2:20", 0, 1), 10.0);
+  board.OnLost("worker@h3:31", 11.0);
+  const std::string t = board.Render(11.0);
+  EXPECT_NE(t.find("learners: 1"), std::string::npos) << t;
+  EXPECT_NE(t.find("episodes 480"), std::string::npos) << t;
+  EXPECT_NE(t.find("lag 0.50/1"), std::string::npos) << t;
+  EXPECT_NE(t.find("expert 48/480"), std::string::npos) << t;
+  EXPECT_NE(t.find("drops: stale 2, expert_overflow 9"), std::string::npos) << t;
+  EXPECT_NE(t.find("workers: 2"), std::string::npos) << t;
+  // Sorted by run, group, uav: group 0 first although it arrived last.
+  const auto g0 = t.find("h2"), g1 = t.find("h3");
+  ASSERT_NE(g0, std::string::npos);
+  ASSERT_NE(g1, std::string::npos);
+  EXPECT_LT(g0, g1);
+  EXPECT_NE(t.find("LOST"), std::string::npos) << t;
+}
+
+TEST(StatusBoard, HostOfProcessId) {
+  EXPECT_EQ(HostOf("worker@vm-3:1234"), "vm-3");
+  EXPECT_EQ(HostOf("learner@a:b:1"), "a:b");
+  EXPECT_EQ(HostOf("nohost"), "?");
+}
+
+TEST(SampleJson, NormsAndNonFiniteValues) {
+  const float v[] = {3, 4};
+  EXPECT_DOUBLE_EQ(L2Norm(v, 2), 5.0);
+  float bad[] = {1, std::numeric_limits<float>::infinity()};
+  EXPECT_TRUE(std::isnan(L2Norm(bad, 2)));
+  float params[] = {1, 2, 2};
+  uint32_t shape[] = {2, 1};
+  uavmec_PolicyWeights w;
+  std::memset(&w, 0, sizeof w);
+  w.uav = 3;
+  w.version = 9;
+  w.incarnation = 0xabcull;
+  w.flight_params._buffer = params;
+  w.flight_params._length = 3;
+  w.flight_shape._buffer = shape;
+  w.flight_shape._length = 2;
+  w.alloc_params._buffer = bad;
+  w.alloc_params._length = 2;
+  const nlohmann::ordered_json j = Summary(w);
+  EXPECT_EQ(j["uav"], 3);
+  EXPECT_EQ(j["version"], 9);
+  EXPECT_EQ(j["incarnation"], "0000000000000abc");
+  EXPECT_EQ(j["flight_params"], 3);
+  EXPECT_DOUBLE_EQ(j["flight_norm"].get<double>(), 3.0);
+  EXPECT_TRUE(j["alloc_norm"].is_null());  // JSON has no NaN
+  EXPECT_EQ(j["flight_shape"], nlohmann::ordered_json::array({2, 1}));
+}
+
+TEST(SampleJson, StatusIsWhole) {
+  uavmec_LearnerStatus s = Learner(12);
+  uint32_t missing[] = {2, 5};
+  s.missing._buffer = missing;
+  s.missing._length = 2;
+  std::strcpy(s.waiting_for, "batch 3");
+  const nlohmann::ordered_json j = ToJson(s);
+  EXPECT_EQ(j["episodes"], 12);
+  EXPECT_EQ(j["dropped_expert_overflow"], 9);
+  EXPECT_EQ(j["missing"], nlohmann::ordered_json::array({2, 5}));
+  EXPECT_EQ(j["waiting_for"], "batch 3");
+  EXPECT_FLOAT_EQ(j["policy_lag_mean"].get<float>(), 0.5f);
+}
+
+}  // namespace
+}  // namespace uavmec::monitor
