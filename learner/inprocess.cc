@@ -55,6 +55,8 @@ int RunInProcess(const LearnerOptions& o) {
     actor_versions[u] = core.version(u);
     recorders.emplace_back(u, replicas, params.slots, params.ObsDim(), params.AllocDim());
   }
+  std::vector<rl::Actor*> actor_ptrs;
+  for (auto& a : actors) actor_ptrs.push_back(&a);
   rl::MetricsWriter metrics(o.out_dir + "/metrics.csv", !o.resume_dir.empty(),
                             core.algorithm().MetricNames());
   const auto start = std::chrono::steady_clock::now();
@@ -72,21 +74,8 @@ int RunInProcess(const LearnerOptions& o) {
         sampling[u].Seed(rl::SamplingSeed(seed, first, u));
         actors[u].set_exploration(rl::ExplorationAt(cfg, actor_versions[u]));
       }
-      while (!world.Done()) {
-        const int slot = world.sub(0).slot();
-        world.Observe();
-        for (int u = 0; u < params.num_uavs; ++u) {
-          actors[u].Act(world.obs(u), replicas, &sampling[u], world.a1(u), world.a2(u),
-                        recorders[u].logp_flight(slot), recorders[u].logp_alloc(slot));
-          recorders[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
-        }
-        world.Step();
-        for (int u = 0; u < params.num_uavs; ++u) {
-          recorders[u].RecordOutcome(slot, world.reward(u), world.terms(u));
-        }
-      }
+      rl::PlayRecorded(world, actor_ptrs.data(), sampling.data(), recorders.data());
       for (int u = 0; u < params.num_uavs; ++u) {
-        recorders[u].Finish(world.sub(u));
         played->push_back(std::move(recorders[u].trajectory()));
       }
     }

@@ -470,6 +470,31 @@ class Worker {
     }
   }
 
+  // This worker's sub-area as a world of one UAV for rl::PlayRecorded: its Step publishes this
+  // UAV's p_{t+1} and gathers the peers' before it finishes the slot, as sim::World does in
+  // process.
+  struct OneUavWorld {
+    Worker* w;
+    bool Done() const { return w->sub_.Done(); }
+    int slot() const { return w->sub_.slot(); }
+    int num_uavs() const { return 1; }
+    int replicas() const { return w->replicas_; }
+    void Observe() { w->sub_.Observe(w->all_pos_.data(), w->obs_.data()); }
+    void Step() {
+      const uint32_t next = static_cast<uint32_t>(w->sub_.slot()) + 1;
+      w->sub_.Step(w->flight_.data(), w->alloc_.data());
+      w->PublishState(next);
+      w->Gather(next);
+      w->sub_.FinishSlot(w->all_pos_.data(), w->reward_.data(), w->terms_.data());
+    }
+    float* obs(int) { return w->obs_.data(); }
+    float* a1(int) { return w->flight_.data(); }
+    float* a2(int) { return w->alloc_.data(); }
+    const float* reward(int) const { return w->reward_.data(); }
+    const float* terms(int) const { return w->terms_.data(); }
+    sim::SubAreaBatch& sub(int) { return w->sub_; }
+  };
+
   // Publishes this UAV's positions at the start of `slot`.
   void PublishState(uint32_t slot) {
     for (int r = 0; r < replicas_; ++r) {
@@ -495,18 +520,9 @@ class Worker {
     recorder_.Begin(o_.group, first, version, fragment_seq_);
     PublishState(0);
     Gather(0);
-    for (int t = 0; t < params_.slots; ++t) {
-      sub_.Observe(all_pos_.data(), obs_.data());
-      actor_.Act(obs_.data(), replicas_, &rng, flight_.data(), alloc_.data(),
-                 recorder_.logp_flight(t), recorder_.logp_alloc(t));
-      recorder_.RecordActions(t, obs_.data(), flight_.data(), alloc_.data());
-      sub_.Step(flight_.data(), alloc_.data());
-      PublishState(t + 1);
-      Gather(t + 1);
-      sub_.FinishSlot(all_pos_.data(), reward_.data(), terms_.data());
-      recorder_.RecordOutcome(t, reward_.data(), terms_.data());
-    }
-    recorder_.Finish(sub_);
+    OneUavWorld world{this};
+    rl::Actor* actor = &actor_;
+    rl::PlayRecorded(world, &actor, &rng, &recorder_);
     exchange_.EndEpisode();
     PublishTrajectory(batch);
     ++batches_played_;

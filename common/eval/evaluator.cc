@@ -48,29 +48,22 @@ EvalResult Evaluate(const config::RunConfig& config, const PolicyFactory& make_p
     if (first == 0) {
       for (int u = 0; u < params.num_uavs; ++u) result.paths[u].push_back(world.sub(u).position(0));
     }
-    while (!world.Done()) {
-      world.Observe();
-      for (int u = 0; u < params.num_uavs; ++u) {
-        policies[u]->Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
-      }
-      const int slot = world.sub(0).slot();
-      world.Step();
-      for (int r = 0; r < live; ++r) {
-        for (int u = 0; u < params.num_uavs; ++u) {
-          const sim::SlotRecord& rec = world.sub(u).record(r);
-          for (int k = 0; k < rec.num_connected; ++k) {
-            if (!rec.connected[k].served) continue;
-            result.sd_serves[rec.connected[k].sd] += 1.0;
-            if (first == 0 && r == 0) result.sd_serves_first[rec.connected[k].sd] += 1.0;
+    sim::PlayEpisodes(
+        world,
+        [&](int u, int) { policies[u]->Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u)); },
+        [&](int u, int slot) {
+          for (int r = 0; r < live; ++r) {
+            const sim::SlotRecord& rec = world.sub(u).record(r);
+            for (int k = 0; k < rec.num_connected; ++k) {
+              if (!rec.connected[k].served) continue;
+              result.sd_serves[rec.connected[k].sd] += 1.0;
+              if (first == 0 && r == 0) result.sd_serves_first[rec.connected[k].sd] += 1.0;
+            }
           }
-        }
-      }
-      if (first == 0) {
-        for (int u = 0; u < params.num_uavs; ++u)
-          result.paths[u].push_back(world.sub(u).position(0));
-      }
-      if (trace) trace->WriteSlot(first, slot, world, 0);
-    }
+          if (first == 0) result.paths[u].push_back(world.sub(u).position(0));
+          // The slot's trace line once every UAV has stepped.
+          if (trace && u == world.num_uavs() - 1) trace->WriteSlot(first, slot, world, 0);
+        });
     for (int r = 0; r < live; ++r) {
       std::vector<sim::EpisodeStats> per_uav;
       for (int u = 0; u < params.num_uavs; ++u) per_uav.push_back(world.sub(u).stats(r));

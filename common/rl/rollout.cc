@@ -92,18 +92,17 @@ std::vector<ExpertSamples> CollectExpertSamples(const sim::SimParams& params,
     const int live =
         static_cast<int>(std::min<std::int64_t>(replicas, first_episode + episodes - first));
     world.Reset(seed, first);
-    while (!world.Done()) {
-      world.Observe();
-      for (int u = 0; u < params.num_uavs; ++u) {
-        experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
-        ExpertSamples& s = out[u];
-        s.obs.insert(s.obs.end(), world.obs(u), world.obs(u) + live * params.ObsDim());
-        s.flight.insert(s.flight.end(), world.a1(u), world.a1(u) + live * kFlightDim);
-        s.alloc.insert(s.alloc.end(), world.a2(u), world.a2(u) + live * params.AllocDim());
-        s.count += live;
-      }
-      world.Step();
-    }
+    sim::PlayEpisodes(
+        world,
+        [&](int u, int) {
+          experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+          ExpertSamples& s = out[u];
+          s.obs.insert(s.obs.end(), world.obs(u), world.obs(u) + live * params.ObsDim());
+          s.flight.insert(s.flight.end(), world.a1(u), world.a1(u) + live * kFlightDim);
+          s.alloc.insert(s.alloc.end(), world.a2(u), world.a2(u) + live * params.AllocDim());
+          s.count += live;
+        },
+        [](int, int) {});
   }
   return out;
 }

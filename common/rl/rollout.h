@@ -47,6 +47,26 @@ class TrajectoryRecorder {
 
 void CopyEpisodeStats(const sim::EpisodeStats& s, float* out);  // kNumEpisodeFields values
 
+// Plays `world`'s current episodes (already Reset) with actors[i], sampling from rngs[i], and
+// records them into recorders[i] (already Begun), which it Finishes: the behaviour rollout of the
+// in-process driver, the rollout worker, the tests and the benchmarks. `world` is a sim::World or
+// a one-UAV view as sim::PlayEpisodes takes, with obs(i), a1(i), a2(i), reward(i), terms(i),
+// replicas() and sub(i).
+template <typename WorldLike>
+void PlayRecorded(WorldLike& world, Actor* const* actors, Rng* rngs,
+                  TrajectoryRecorder* recorders) {
+  const int replicas = world.replicas();
+  sim::PlayEpisodes(
+      world,
+      [&](int i, int slot) {
+        actors[i]->Act(world.obs(i), replicas, &rngs[i], world.a1(i), world.a2(i),
+                       recorders[i].logp_flight(slot), recorders[i].logp_alloc(slot));
+        recorders[i].RecordActions(slot, world.obs(i), world.a1(i), world.a2(i));
+      },
+      [&](int i, int slot) { recorders[i].RecordOutcome(slot, world.reward(i), world.terms(i)); });
+  for (int i = 0; i < world.num_uavs(); ++i) recorders[i].Finish(world.sub(i));
+}
+
 // An Actor acting for one UAV in evaluation: deterministic (Gaussian mean, Dirichlet mean).
 class LearnedPolicy : public sim::Policy {
  public:

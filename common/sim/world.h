@@ -19,6 +19,7 @@ class World {
   int replicas() const { return replicas_; }
   const SimParams& params() const { return params_; }
   bool Done() const { return subs_.front().Done(); }
+  int slot() const { return subs_.front().slot(); }
 
   // Replica r plays episode first_episode + r of the run seeded by run_seed.
   void Reset(std::uint64_t run_seed, std::int64_t first_episode);
@@ -48,5 +49,22 @@ class World {
   std::vector<std::int64_t> episode_ids_;
   std::vector<std::vector<float>> obs_, a1_, a2_, reward_, terms_;
 };
+
+// The slot loop of every player, in process or distributed: plays `world`'s current episodes
+// (already reset) to their end. Each slot: Observe, act(i, slot) for each of its UAVs i (which
+// writes their actions), Step, then stepped(i, slot) (the slot's rewards and terms are in).
+// `world` is a World (all N UAVs in this process) or any type with Done(), slot(), num_uavs(),
+// Observe() and Step(), such as the rollout worker's one-UAV view, whose Step exchanges the
+// positions with the other workers.
+template <typename WorldLike, typename Act, typename Stepped>
+void PlayEpisodes(WorldLike& world, Act&& act, Stepped&& stepped) {
+  while (!world.Done()) {
+    const int slot = world.slot();
+    world.Observe();
+    for (int i = 0; i < world.num_uavs(); ++i) act(i, slot);
+    world.Step();
+    for (int i = 0; i < world.num_uavs(); ++i) stepped(i, slot);
+  }
+}
 
 }  // namespace uavmec::sim

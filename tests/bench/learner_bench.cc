@@ -107,22 +107,10 @@ struct UpdateFixture {
       rec.back().Begin(0, 0, 0, 0);
       rng.emplace_back(2 + u);
     }
-    while (!world.Done()) {
-      const int slot = world.sub(0).slot();
-      world.Observe();
-      for (int u = 0; u < p.num_uavs; ++u) {
-        actors[u].Act(world.obs(u), 16, &rng[u], world.a1(u), world.a2(u), rec[u].logp_flight(slot),
-                      rec[u].logp_alloc(slot));
-        rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
-      }
-      world.Step();
-      for (int u = 0; u < p.num_uavs; ++u)
-        rec[u].RecordOutcome(slot, world.reward(u), world.terms(u));
-    }
-    for (int u = 0; u < p.num_uavs; ++u) {
-      rec[u].Finish(world.sub(u));
-      batch.push_back(rec[u].trajectory());
-    }
+    std::vector<rl::Actor*> actor_ptrs;
+    for (auto& a : actors) actor_ptrs.push_back(&a);
+    rl::PlayRecorded(world, actor_ptrs.data(), rng.data(), rec.data());
+    for (int u = 0; u < p.num_uavs; ++u) batch.push_back(rec[u].trajectory());
     expert = rl::CollectExpertSamples(p, layout, 16, 3, 0, 64);
   }
 };

@@ -317,18 +317,9 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
       rec.back().Begin(0, first, v, 0);
       rng.emplace_back(rl::SamplingSeed(cfg.run().seed(), first, u));
     }
-    while (!world.Done()) {
-      const int slot = world.sub(0).slot();
-      world.Observe();
-      for (int u = 0; u < 4; ++u) {
-        actors[u].Act(world.obs(u), 4, &rng[u], world.a1(u), world.a2(u), rec[u].logp_flight(slot),
-                      rec[u].logp_alloc(slot));
-        rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
-      }
-      world.Step();
-      for (int u = 0; u < 4; ++u) rec[u].RecordOutcome(slot, world.reward(u), world.terms(u));
-    }
-    for (int u = 0; u < 4; ++u) rec[u].Finish(world.sub(u));
+    std::vector<rl::Actor*> actor_ptrs;
+    for (auto& a : actors) actor_ptrs.push_back(&a);
+    rl::PlayRecorded(world, actor_ptrs.data(), rng.data(), rec.data());
     const rl::Trajectory& good = rec[0].trajectory();
 
     // The bad ones first, each from a sender slot of its own so no good fragment_seq is spent.

@@ -47,23 +47,11 @@ inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t bat
                      static_cast<std::uint64_t>(first_episode));
     rng.emplace_back(static_cast<std::uint64_t>(first_episode * 31 + u));
   }
-  while (!world.Done()) {
-    const int slot = world.sub(0).slot();
-    world.Observe();
-    for (int u = 0; u < p.num_uavs; ++u) {
-      actors[u]->Act(world.obs(u), reps, &rng[u], world.a1(u), world.a2(u),
-                     rec[u].logp_flight(slot), rec[u].logp_alloc(slot));
-      rec[u].RecordActions(slot, world.obs(u), world.a1(u), world.a2(u));
-    }
-    world.Step();
-    for (int u = 0; u < p.num_uavs; ++u)
-      rec[u].RecordOutcome(slot, world.reward(u), world.terms(u));
-  }
+  std::vector<Actor*> actor_ptrs;
+  for (auto& a : actors) actor_ptrs.push_back(a.get());
+  PlayRecorded(world, actor_ptrs.data(), rng.data(), rec.data());
   std::vector<Trajectory> out;
-  for (int u = 0; u < p.num_uavs; ++u) {
-    rec[u].Finish(world.sub(u));
-    out.push_back(rec[u].trajectory());
-  }
+  for (int u = 0; u < p.num_uavs; ++u) out.push_back(rec[u].trajectory());
   return out;
 }
 
