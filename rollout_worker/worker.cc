@@ -19,6 +19,7 @@
 #include "rl/algorithm.h"
 #include "rl/rollout.h"
 #include "rollout_worker/position_exchange.h"
+#include "rollout_worker/weights_follower.h"
 #include "sim/layout.h"
 #include "sim/sub_area.h"
 #include "transport/convert.h"
@@ -152,9 +153,8 @@ class Worker {
         status_writer_(session.publisher()),
         watch_(session),
         process_id_(transport::ProcessId("worker")),
-        incarnation_(info.incarnation) {
-    watch_.Follow(incarnation_);
-    learners_[incarnation_] = LearnerOf(info);
+        follower_(info.incarnation, LearnerOf(info)) {
+    watch_.Follow(follower_.followed());
     const int n = params_.num_uavs;
     all_pos_.assign(static_cast<size_t>(n) * replicas_ * 2, 0.0);
     own_pos_.resize(2 * replicas_);
@@ -239,13 +239,8 @@ class Worker {
   }
 
  private:
-  // A learner incarnation whose RunInfo this worker accepted.
-  struct Learner {
-    std::string id;
-    int64_t resumed_version = -1;
-  };
-  static Learner LearnerOf(const uavmec_RunInfo& info) {
-    return Learner{std::string(info.learner_id), info.resumed_version};
+  static LearnerInfo LearnerOf(const uavmec_RunInfo& info) {
+    return LearnerInfo{std::string(info.learner_id), info.resumed_version};
   }
   // A published batch, kept until the learner has moved past it: sent again if it says it
   // misses it (a cut longer than the DDS lease loses what was in flight).
@@ -268,7 +263,7 @@ class Worker {
   // dimensions, this worker's config) is a learner this worker may follow once its own is gone.
   void DrainRunInfo() {
     run_info_reader_.Take([&](const uavmec_RunInfo& info, const dds_sample_info_t&) {
-      if (learners_.count(info.incarnation)) return;
+      if (follower_.Knows(info.incarnation)) return;
       std::string why;
       if (info.protocol_version != uavmec_kProtocolVersion) {
         why = "protocol version " + std::to_string(info.protocol_version);
@@ -288,14 +283,14 @@ class Worker {
                     transport::IncarnationText(info.incarnation) + "): " + why);
         return;
       }
-      learners_[info.incarnation] = LearnerOf(info);
+      follower_.Accept(info.incarnation, LearnerOf(info));
     });
   }
 
   // Takes every PolicyWeights sample of this uav that arrived. Each is validated in full before
-  // anything held is touched. The followed learner's go into received_ (from its one weights
-  // writer: another writer claiming it is an impostor while that one is alive); another
-  // learner's newest is kept aside until the followed one is gone (SwitchLearnerIfGone).
+  // anything held is touched, and the followed learner's must come from its one weights writer
+  // (another writer claiming it is an impostor while that one is alive); the follower keeps
+  // them, and another learner's newest aside until the followed one is gone.
   void DrainWeights() {
     weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
       if (w.uav != static_cast<uint32_t>(o_.uav)) return;
@@ -305,24 +300,16 @@ class Worker {
                 "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
         return;
       }
-      if (w.incarnation != incarnation_) {
-        auto& newest = candidates_[w.incarnation];
-        if (!newest || newest->version < static_cast<int64_t>(w.version)) {
-          newest = std::make_unique<rl::ActorWeights>(transport::ToWeights(w));
-        }
-        return;
-      }
-      if (weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
-          Ownership::kImpostor) {
+      if (w.incarnation == follower_.followed() &&
+          weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
+              Ownership::kImpostor) {
         LogOnce("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
                                         " from a second writer claiming the learner " +
                                         transport::IncarnationText(w.incarnation) +
                                         " while its own writer is there");
         return;
       }
-      received_.insert_or_assign(static_cast<int64_t>(w.version), transport::ToWeights(w));
-      // A sync worker needs the version after the one in use at most; the rest is history.
-      while (received_.size() > 3) received_.erase(received_.begin());
+      follower_.Offer(w.incarnation, transport::ToWeights(w));
     });
   }
 
@@ -331,39 +318,31 @@ class Worker {
   bool SwitchLearnerIfGone() {
     DrainRunInfo();
     watch_.Poll();
-    if (watch_.Alive(incarnation_)) return false;
-    for (auto it = candidates_.begin(); it != candidates_.end(); ++it) {
-      const auto learner = learners_.find(it->first);
-      if (learner == learners_.end() || !watch_.Alive(it->first)) continue;
-      Log("learner {} ({}) is gone; following learner {} ({}, {})", learners_[incarnation_].id,
-          transport::IncarnationText(incarnation_), learner->second.id,
-          transport::IncarnationText(it->first),
-          learner->second.resumed_version >= 0 ? "resumed from its checkpoint at version " +
-                                                     std::to_string(learner->second.resumed_version)
-                                               : std::string("a fresh run"));
-      incarnation_ = it->first;
-      watch_.Follow(incarnation_);
-      received_.clear();
-      const int64_t v = it->second->version;
-      received_.emplace(v, std::move(*it->second));
-      candidates_.erase(it);
-      held_.clear();  // the new learner's batches are its own to ask for
-      return true;
-    }
-    return false;
+    const auto left =
+        follower_.SwitchIfGone([this](uint64_t incarnation) { return watch_.Alive(incarnation); });
+    if (!left) return false;
+    const uint64_t now = follower_.followed();
+    const LearnerInfo& next = follower_.learner(now);
+    Log("learner {} ({}) is gone; following learner {} ({}, {})", follower_.learner(*left).id,
+        transport::IncarnationText(*left), next.id, transport::IncarnationText(now),
+        next.resumed_version >= 0
+            ? "resumed from its checkpoint at version " + std::to_string(next.resumed_version)
+            : std::string("a fresh run"));
+    watch_.Follow(now);
+    held_.clear();  // the new learner's batches are its own to ask for
+    return true;
   }
 
-  // Imports received_'s weights of `version` (if not those in use, unless `force`: a new
+  // Imports the held weights of `version` (if not those in use, unless `force`: a new
   // learner's weights replace ours even at the same version); false if their shape does not fit
   // this worker's networks (logged, dropped).
   bool Import(int64_t version, bool force = false) {
     if (have_weights_ && version == version_ && !force) return true;
-    const auto it = received_.find(version);
     try {
-      actor_.ImportWeights(it->second);
+      actor_.ImportWeights(follower_.Weights(version));
     } catch (const std::invalid_argument& e) {
       LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
-      received_.erase(it);
+      follower_.Discard(version);
       return false;
     }
     version_ = version;
@@ -373,8 +352,8 @@ class Worker {
 
   // The newest weights received, if any could be imported.
   bool ImportNewest() {
-    while (!received_.empty()) {
-      if (Import(received_.rbegin()->first, /*force=*/true)) return true;
+    while (const auto newest = follower_.Newest()) {
+      if (Import(*newest, /*force=*/true)) return true;
     }
     return false;
   }
@@ -386,7 +365,8 @@ class Worker {
       SwitchLearnerIfGone();
       if (ImportNewest()) break;
       ThrowIfStopped();
-      ReportWait(since, "the first weights of learner " + transport::IncarnationText(incarnation_));
+      ReportWait(since, "the first weights of learner " +
+                            transport::IncarnationText(follower_.followed()));
       weights_reader_.WaitForData(kWaitSlice);
     }
     Log("weights version {} imported", version_);
@@ -432,7 +412,8 @@ class Worker {
   void TakeNewestWeights() {
     DrainWeights();
     const bool switched = SwitchLearnerIfGone();
-    if (!received_.empty() && (switched || received_.rbegin()->first > version_)) ImportNewest();
+    const auto newest = follower_.Newest();
+    if (newest && (switched || *newest > version_)) ImportNewest();
   }
 
   // Sync mode: blocks until the weights of version `version` (or the first one above it) are
@@ -452,8 +433,8 @@ class Worker {
         Log("a new learner took over at version {}", version_);
         return Wait::kNewLearner;
       }
-      const auto it = received_.lower_bound(version);
-      if (it != received_.end() && Import(it->first)) {
+      const auto first = follower_.FirstAtLeast(version);
+      if (first && Import(*first)) {
         waiting_for_.clear();
         return Wait::kReady;
       }
@@ -465,7 +446,7 @@ class Worker {
       ResendMissing();
       // The learner may be quiet (busy, cut off, restarting): waiting is the policy, not exiting.
       ReportWait(since, "weights version " + std::to_string(version) + " of learner " +
-                            transport::IncarnationText(incarnation_));
+                            transport::IncarnationText(follower_.followed()));
       weights_reader_.WaitForData(kWaitSlice);
     }
   }
@@ -572,7 +553,7 @@ class Worker {
     s.version = static_cast<uint32_t>(version_);
     s.timeouts = static_cast<uint32_t>(exchange_.timeouts());
     s.batches = static_cast<uint32_t>(batches_played_);
-    s.incarnation = incarnation_;
+    s.incarnation = follower_.followed();
     transport::CopyString(s.waiting_for, sizeof s.waiting_for, waiting_for_);
     status_writer_.Write(s);
   }
@@ -606,13 +587,7 @@ class Worker {
   int64_t version_ = 0;
   bool have_weights_ = false;
   int64_t played_batch_ = -1;
-  // The followed learner incarnation, the learners whose RunInfo passed, and the newest weights
-  // of the others (candidates to follow once the followed one is gone).
-  uint64_t incarnation_;
-  std::map<uint64_t, Learner> learners_;
-  std::map<uint64_t, std::unique_ptr<rl::ActorWeights>> candidates_;
-  // The followed learner's weights for this uav by version (the newest few).
-  std::map<int64_t, rl::ActorWeights> received_;
+  WeightsFollower follower_;
   std::deque<Held> held_;
   int64_t batches_played_ = 0;
   std::string waiting_for_;
