@@ -18,6 +18,7 @@
 #include "rl/actor.h"
 #include "rl/algorithm.h"
 #include "rl/rollout.h"
+#include "rollout_worker/batch_schedule.h"
 #include "rollout_worker/position_exchange.h"
 #include "rollout_worker/weights_follower.h"
 #include "sim/layout.h"
@@ -182,8 +183,7 @@ class Worker {
                    kMatchTimeout / DDS_NSECS_IN_SEC);
     }
     int64_t batches = 0;
-    int64_t k_version = -1;
-    int k = 0;
+    AsyncBatchCounter async_batches;
     for (;;) {
       ThrowIfStopped();
       watch_.Poll();
@@ -197,27 +197,20 @@ class Worker {
       }
       int64_t batch = version_;  // async: the version; sync: the batch index
       if (sync_) {
-        // Batch b is played with version max(0, b - sync_lag). The learner consumes batch v at
-        // version v, so a (re)started worker, or one whose learner was replaced, plays batch v
-        // next, with version v (the learner keeps no older weights); otherwise the batch after
-        // the last.
-        batch = version_;
+        bool fresh = true;  // nothing played yet, or a new learner took over
         if (batches > 0) {
-          const Wait w = WaitForVersion(std::max<int64_t>(0, played_batch_ + 1 - sync_lag_));
+          const Wait w = WaitForVersion(VersionForNextBatch(played_batch_, sync_lag_));
           if (w == Wait::kFinished) return kExitOk;
-          // A new learner needs the batch of the version it resumed at, played with it.
-          batch = w == Wait::kReady ? std::max(played_batch_ + 1, version_) : version_;
+          fresh = w == Wait::kNewLearner;
         }
+        batch = NextSyncBatch(played_batch_, version_, fresh);
       } else if (batches > 0) {
         TakeNewestWeights();
         batch = version_;
       }
       const int64_t v = version_;
-      if (v != k_version) {
-        k_version = v;
-        k = 0;
-      }
-      int64_t first = rl::BatchFirstEpisode(batch, groups_, o_.group, sync_ ? 0 : k, replicas_);
+      const int k = sync_ ? 0 : async_batches.Next(v);
+      int64_t first = rl::BatchFirstEpisode(batch, groups_, o_.group, k, replicas_);
       // Async workers of one world may pick up new weights at different batches; the world's
       // uav 0 then decides the episode so that the lockstep does not fall apart.
       if (!sync_ && o_.uav != 0) first = exchange_.LeaderEpisode(first);
@@ -225,7 +218,6 @@ class Worker {
       const int64_t timeouts_before = exchange_.timeouts();
       PlayBatch(first, v, batch);
       played_batch_ = batch;
-      ++k;
       ++batches;
       if (!o_.quiet) {
         const double ms =

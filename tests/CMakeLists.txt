@@ -41,6 +41,7 @@ endif()
 uavmec_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS uavmec_monitor_lib)
 uavmec_add_test(rollout_worker_test SOURCES rollout_worker/position_exchange_test.cc
                                            rollout_worker/weights_follower_test.cc
+                                           rollout_worker/batch_schedule_test.cc
                 LIBS uavmec_worker_lib)
 
 foreach(part nn rl transport integration)
