@@ -6,6 +6,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <memory>
 
 namespace uavmec::process {
 namespace {
@@ -43,7 +44,9 @@ void SetLogLevel(const std::string& level) {
 
 int ProcessMain(const char* name, int argc, char** argv, int (*run)(int, char**)) {
   try {
-    spdlog::set_default_logger(spdlog::stderr_logger_st(name));
+    // Not registered by name: a second ProcessMain in one process (the tests) replaces it.
+    spdlog::set_default_logger(
+        std::make_shared<spdlog::logger>(name, std::make_shared<spdlog::sinks::stderr_sink_mt>()));
     spdlog::set_pattern(std::string("[%H:%M:%S.%e] [") + name + "] %l: %v");
     InstallStopHandlers();
     return run(argc, argv);
