@@ -53,10 +53,13 @@ case "$cmd" in
     install_packages
     build build Release
     (cd build && ctest --output-on-failure -j "$jobs" --timeout 600)
-    # The sanitizer pass skips the slow learning test: it learns the same thing, 10x slower.
+    # The sanitizer pass skips the tests labelled slow (the learning smoke test learns the same
+    # thing 10x slower; the security runs test the PKI and Cyclone's plugins, not our code) and
+    # the network-namespace test (3 minutes of link cuts whose processes run the code paths
+    # that fault_test already runs under the sanitizers on loopback).
     build build-sanitize Sanitize -DUAVMEC_BUILD_BENCHMARKS=OFF
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --output-on-failure -j "$jobs" --timeout 900 -LE slow)
+      ctest --output-on-failure -j "$jobs" --timeout 900 -LE "slow|netns")
     ;;
   *)
     echo "usage: deploy/setup.sh run|test|build" >&2
