@@ -11,6 +11,7 @@
 #include <thread>
 #include <tuple>
 
+#include "monitor/take.h"
 #include "process/process.h"
 #include "transport/check.h"
 #include "transport/entity.h"
@@ -80,21 +81,9 @@ Endpoint ToEndpoint(const dds_builtintopic_endpoint_t& e, bool writer) {
 // readers live for one Discover call).
 template <typename T, typename Fn>
 void TakeAlive(dds_entity_t reader, Fn&& fn) {
-  constexpr int kBatch = 64;
-  for (;;) {
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    const dds_return_t n =
-        transport::Check(dds_take(reader, samples, infos, kBatch, kBatch), "dds_take");
-    if (n <= 0) break;
-    for (dds_return_t i = 0; i < n; ++i) {
-      if (infos[i].valid_data && infos[i].instance_state == DDS_IST_ALIVE) {
-        fn(*static_cast<const T*>(samples[i]));
-      }
-    }
-    dds_return_loan(reader, samples, n);
-    if (n < kBatch) break;
-  }
+  TakeEach<T>(reader, [&](const T* sample, const dds_sample_info_t& info) {
+    if (sample && info.instance_state == DDS_IST_ALIVE) fn(*sample);
+  });
 }
 
 const char* DurabilityName(int d) {

@@ -20,6 +20,7 @@
 #include "monitor/discovery.h"
 #include "monitor/sample_json.h"
 #include "monitor/status_board.h"
+#include "monitor/take.h"
 #include "process/cli.h"
 #include "transport/endpoint.h"
 #include "transport/run_member.h"
@@ -52,24 +53,14 @@ int List(const Options& o) {
   return process::kExitOk;
 }
 
-// Takes every sample of `reader`, valid or not: an invalid one whose instance is no longer alive
-// means its writer lost liveliness (killed, or cut off past the lease).
+// An invalid sample whose instance is no longer alive means its writer lost liveliness (killed,
+// or cut off past the lease).
 template <typename T, typename OnSample, typename OnGone>
 void TakeWithStates(dds_entity_t reader, OnSample&& on_sample, OnGone&& on_gone) {
-  constexpr int kBatch = 32;
-  for (;;) {
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    const dds_return_t n =
-        transport::Check(dds_take(reader, samples, infos, kBatch, kBatch), "dds_take");
-    if (n <= 0) break;
-    for (dds_return_t i = 0; i < n; ++i) {
-      if (infos[i].valid_data) on_sample(*static_cast<const T*>(samples[i]), infos[i]);
-      if (infos[i].instance_state != DDS_IST_ALIVE) on_gone(infos[i].instance_handle);
-    }
-    dds_return_loan(reader, samples, n);
-    if (n < kBatch) break;
-  }
+  monitor::TakeEach<T>(reader, [&](const T* sample, const dds_sample_info_t& info) {
+    if (sample) on_sample(*sample, info);
+    if (info.instance_state != DDS_IST_ALIVE) on_gone(info.instance_handle);
+  });
 }
 
 int Status(const Options& o) {
