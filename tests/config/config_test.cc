@@ -424,6 +424,13 @@ TEST(ConfigValidation, CrossFieldRules) {
   EXPECT_EQ(ErrorOf("run { sync_lag: 1 } ppo { max_policy_lag: 1 }"), "");
 }
 
+// The status topics name missing senders in a sequence bounded by 64 groups (the IDL's kMaxGroups):
+// 64 groups load, 65 are refused by name.
+TEST(ConfigValidation, AtMost64Groups) {
+  EXPECT_EQ(ErrorOf("run { groups: 64 }"), "");
+  EXPECT_TRUE(Names(ErrorOf("run { groups: 65 }"), "run.groups"));
+}
+
 TEST(Config, ToSimParamsCarriesEveryModelField) {
   // Every model field set to a value of its own, so a field read into the wrong member shows.
   const RunConfig c = ParseConfig(R"(

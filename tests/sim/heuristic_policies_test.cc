@@ -283,5 +283,45 @@ TEST(RandomPolicy, FlightIsUniformAndAllocationIsDirichletOne) {
   }
 }
 
+// An SD whose need is exactly what is left of the capacity is taken: two SDs below the UAV with
+// need = f_min / f_max / (1 - 1e-3) = 0.5 exactly (f_max found by stepping f_min / 0.4995 a few
+// ulps until that quotient is 0.5 in double). The first leaves 0.5, the second fits it: both get
+// 0.999 x 0.5 + 0.0002 = 0.4997 and both are served; leaving the second out would give the first
+// 0.9992 and serve one.
+TEST(ExpertPolicy, AnSdWhoseNeedEqualsWhatIsLeftIsTaken) {
+  SimParams p = OneUav();
+  testing::SetHandChannel(&p);
+  testing::SetFixedTasks(&p);
+  const std::vector<Point> sds(2, Point{500, 500});
+  double f_min = 0;
+  {
+    const Layout probe_layout = MakeLayout(p, sds);
+    SubAreaBatch probe(p, probe_layout, 0, 1);
+    probe.Reset(1, &kEpisode0);
+    ASSERT_EQ(probe.NumConnected(0), 2);
+    f_min = probe.ConnectedMinFrequency(0, 0);
+    ASSERT_EQ(probe.ConnectedMinFrequency(0, 1), f_min);
+  }
+  const double smoothing = 1 - 1e-3;
+  double f_max = f_min / (0.5 * smoothing);
+  for (int i = 0; i < 64 && f_min / f_max / smoothing != 0.5; ++i) {
+    f_max = std::nextafter(f_max, f_min / f_max / smoothing > 0.5 ? INFINITY : 0.0);
+  }
+  ASSERT_EQ(f_min / f_max / smoothing, 0.5);
+  p.uav_cpu_hz = f_max;
+  const Layout layout = MakeLayout(p, sds);
+  SubAreaBatch sub(p, layout, 0, 1);
+  sub.Reset(1, &kEpisode0);
+  ExpertPolicy expert(p, sub);
+  std::vector<float> obs(p.ObsDim()), a1(2), a2(p.AllocDim());
+  sub.Observe(nullptr, obs.data());
+  expert.Act(sub, obs.data(), a1.data(), a2.data());
+  const float want[5] = {0.4997f, 0.4997f, 0.0002f, 0.0002f, 0.0002f};
+  for (int j = 0; j < 5; ++j) EXPECT_NEAR(a2[j], want[j], 1e-6) << "component " << j;
+  sub.Step(a1.data(), a2.data());
+  EXPECT_EQ(sub.stats(0).offloads, 2);
+  EXPECT_EQ(sub.stats(0).violations, 0);
+}
+
 }  // namespace
 }  // namespace uavmec::sim

@@ -420,5 +420,22 @@ TEST(RewardTerms, EachTermAndTheWeightedSum) {
     EXPECT_FLOAT_EQ(terms[j], static_cast<float>(rec.terms[j]));
 }
 
+// Coverage is a closed disc: an SD exactly R = 120 m from the UAV is connected (and flagged in its
+// observation), one a millimetre further is not. 120^2 is exact in double, so the first distance
+// is exactly R.
+TEST_F(OneUavTest, AnSdExactlyAtTheCoverageRadiusIsConnected) {
+  SimParams p = OneUav();
+  p.coverage_radius_m = 120;
+  Build(p, {{620, 500}, {500, 379.999}});
+  const double pos[2] = {500, 500};
+  sub_->Observe(pos, obs_.data());
+  sub_->Step(kHover, AllTo(params_, 4).data());
+  const SlotRecord& rec = sub_->record(0);
+  ASSERT_EQ(rec.num_connected, 1);
+  EXPECT_EQ(rec.connected[0].sd, 0);
+  EXPECT_FLOAT_EQ(obs_[3 + 5], 1.0f);      // the 120 m SD: connected
+  EXPECT_FLOAT_EQ(obs_[3 + 7 + 5], 0.0f);  // the 120.001 m SD: observed, not connected
+}
+
 }  // namespace
 }  // namespace uavmec::sim
