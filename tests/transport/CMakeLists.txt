@@ -1,4 +1,5 @@
 uavmec_add_test(transport_test SOURCES transport_test.cc validate_test.cc validate_table_test.cc convert_test.cc
+                mutation_pins_test.cc
                 LIBS uavmec_transport
                 LABELS dds FILTER "-CrossProcessChild.*")
 # The tests point CYCLONEDDS_URI at the repository's deploy/dds profiles.
