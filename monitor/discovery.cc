@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 #include <tuple>
@@ -218,6 +219,38 @@ std::string FormatListing(const std::vector<ParticipantInfo>& participants,
     }
   }
   return o.str();
+}
+
+std::string ListingJson(const std::vector<ParticipantInfo>& participants,
+                        const std::vector<QosMismatch>& mismatches) {
+  nlohmann::ordered_json out = {{"participants", nlohmann::ordered_json::array()},
+                                {"mismatches", nlohmann::ordered_json::array()}};
+  for (const auto& p : participants) {
+    nlohmann::ordered_json endpoints = nlohmann::ordered_json::array();
+    for (const auto& e : p.endpoints) {
+      endpoints.push_back({{"kind", e.writer ? "writer" : "reader"},
+                           {"topic", e.topic},
+                           {"type", e.type},
+                           {"partitions", e.partitions},
+                           {"reliability", e.qos.reliable ? "reliable" : "best-effort"},
+                           {"durability", DurabilityName(e.qos.durability)},
+                           {"history", e.qos.keep_all ? "keep-all" : "keep-last"},
+                           {"depth", e.qos.depth},
+                           {"deadline_s", e.qos.deadline_s},
+                           {"lease_s", e.qos.lease_s}});
+    }
+    out["participants"].push_back({{"guid", p.guid},
+                                   {"host", p.host},
+                                   {"process", p.process},
+                                   {"pid", p.pid},
+                                   {"role", p.role},
+                                   {"endpoints", std::move(endpoints)}});
+  }
+  for (const auto& m : mismatches) {
+    out["mismatches"].push_back(
+        {{"topic", m.topic}, {"writer", m.writer_guid}, {"reader", m.reader_guid}, {"why", m.why}});
+  }
+  return out.dump() + "\n";
 }
 
 std::vector<ParticipantInfo> Discover(dds_entity_t participant, double wait_s) {

@@ -71,6 +71,12 @@ std::vector<ParticipantInfo> OfRun(const std::vector<ParticipantInfo>& participa
 std::string FormatListing(const std::vector<ParticipantInfo>& participants,
                           const std::vector<QosMismatch>& mismatches);
 
+// The same as one JSON object: {"participants": [{guid, host, process, pid, role, endpoints:
+// [{kind, topic, type, partitions, reliability, durability, history, depth, deadline_s,
+// lease_s}]}], "mismatches": [{topic, writer, reader, why}]} (-1: infinite or unset).
+std::string ListingJson(const std::vector<ParticipantInfo>& participants,
+                        const std::vector<QosMismatch>& mismatches);
+
 // Reads the built-in topics of `participant`'s domain after waiting `wait_s` seconds for
 // discovery; the monitor's own participant is left out. Throws transport::DdsError.
 std::vector<ParticipantInfo> Discover(dds_entity_t participant, double wait_s);

@@ -1,5 +1,5 @@
 // uavmec_monitor: watch a uavmec run over DDS, as any other participant of its domain.
-//   uavmec_monitor list   [--run R] [--domain D] [--wait S]     who is there, with what endpoints
+//   uavmec_monitor list   [--run R] [--domain D] [--wait S] [--json]   who is there, and how
 //   uavmec_monitor status [--run R] [--domain D] [--plain]      a live table, once a second
 //   uavmec_monitor echo TOPIC [--run R] [--domain D] [--json]   samples as JSON
 // It only reads (docs/operations.md, "Watching a run"); its readers of the bulky topics are
@@ -49,7 +49,9 @@ int List(const Options& o) {
   const transport::Participant participant(o.domain);
   const auto all = monitor::Discover(participant.handle(), o.wait_s);
   const auto shown = monitor::OfRun(all, o.run);
-  std::cout << monitor::FormatListing(shown, monitor::FindMismatches(all));
+  const auto mismatches = monitor::FindMismatches(all);
+  std::cout << (o.json ? monitor::ListingJson(shown, mismatches)
+                       : monitor::FormatListing(shown, mismatches));
   return process::kExitOk;
 }
 
@@ -177,6 +179,7 @@ int Run(int argc, char** argv) {
   list->add_option("--wait", o.wait_s, "Seconds of discovery before listing")
       ->check(CLI::Range(0.0, 600.0))
       ->capture_default_str();
+  list->add_flag("--json", o.json, "The listing as one JSON object");
   CLI::App* status = app.add_subcommand(
       "status", "Live table of the learners and workers, refreshed every --interval seconds");
   common(status);

@@ -85,6 +85,13 @@ TEST_F(Monitor, ListStatusAndEchoSeeTheRunAndAKilledWorkerTurnsLost) {
       << listing;
   EXPECT_NE(listing.find("no QoS mismatch"), std::string::npos) << listing;
 
+  // The same as JSON: five participants, each with its pid.
+  const std::string listing_json = Output({"list", "--wait", "2", "--json"}, "list_json.log");
+  const auto j = nlohmann::json::parse(listing_json.substr(listing_json.find('{')));
+  ASSERT_EQ(j["participants"].size(), 5u) << listing_json;
+  for (const auto& p : j["participants"]) EXPECT_GT(p["pid"].get<long long>(), 0) << p.dump();
+  EXPECT_TRUE(j["mismatches"].empty()) << listing_json;
+
   // echo of the transient-local RunInfo and of the summarised weights.
   const std::string info = Output({"echo", "RunInfo", "--json", "--count", "1"}, "echo_ri.log");
   EXPECT_NE(info.find("\"run_id\":\"" + run_ + "\""), std::string::npos) << info;

@@ -116,6 +116,26 @@ TEST(Discovery, MismatchesArePairsOfOneTopicInACommonPartition) {
       << text;
 }
 
+TEST(Discovery, ListingAsJson) {
+  ParticipantInfo w{"bb", "h2", "uavmec_worker", 20, "worker", {MakeEndpoint(true)}};
+  w.endpoints[0].qos.durability = DDS_DURABILITY_TRANSIENT_LOCAL;
+  w.endpoints[0].qos.depth = 2;
+  const auto j = nlohmann::json::parse(ListingJson({w}, {{"Trajectory", "bb", "aa", "why"}}));
+  ASSERT_EQ(j["participants"].size(), 1u);
+  const auto& p = j["participants"][0];
+  EXPECT_EQ(p["pid"], 20);
+  EXPECT_EQ(p["role"], "worker");
+  const auto& e = p["endpoints"][0];
+  EXPECT_EQ(e["kind"], "writer");
+  EXPECT_EQ(e["partitions"], nlohmann::json::array({"run-a"}));
+  EXPECT_EQ(e["reliability"], "reliable");
+  EXPECT_EQ(e["durability"], "transient-local");
+  EXPECT_EQ(e["history"], "keep-last");
+  EXPECT_EQ(e["depth"], 2);
+  EXPECT_EQ(e["deadline_s"], -1);
+  EXPECT_EQ(j["mismatches"][0]["reader"], "aa");
+}
+
 TEST(Discovery, OfRunKeepsOnlyThatRunsEndpoints) {
   ParticipantInfo a{"aa", "h", "uavmec_worker", 1, "worker", {MakeEndpoint(true, "run-a")}};
   ParticipantInfo b{"bb", "h", "uavmec_worker", 2, "worker", {MakeEndpoint(true, "run-b")}};
