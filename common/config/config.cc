@@ -291,6 +291,9 @@ sim::SimParams ToSimParams(const RunConfig& c) {
   p.observed_sds = s.observed_sds();
   p.observed_uavs = s.observed_uavs() >= 0 ? s.observed_uavs() : std::min(3, s.num_uavs() - 1);
   p.start = s.start() == START_UNIFORM ? sim::StartPosition::kUniform : sim::StartPosition::kCentre;
+  p.expert_allocation = c.expert().kind() == Expert::EXPERT_REWARD_ALLOCATION
+                            ? sim::ExpertAllocation::kRewardOptimal
+                            : sim::ExpertAllocation::kProportionalToFmin;
   p.layout_seed = s.layout_seed();
   p.blade_power_w = ph.blade_power_w();
   p.induced_power_w = ph.induced_power_w();

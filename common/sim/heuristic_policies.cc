@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "sim/physics.h"
@@ -119,7 +120,9 @@ void ExpertPolicy::Act(SubAreaBatch& sub, const float*, float* a1, float* a2) {
       remaining -= need;
       allocated_fmin += f_min;
     }
-    if (allocated_fmin > 0) {
+    if (allocated_fmin > 0 && params_.expert_allocation == ExpertAllocation::kRewardOptimal) {
+      SplitForReward(sub, r, connected, remaining);
+    } else if (allocated_fmin > 0) {
       for (int k = 0; k < connected; ++k) {
         if (frac_[k] > 0) frac_[k] += remaining * sub.ConnectedMinFrequency(r, k) / allocated_fmin;
       }
@@ -131,6 +134,48 @@ void ExpertPolicy::Act(SubAreaBatch& sub, const float*, float* a1, float* a2) {
       a[j] = static_cast<float>((1.0 - kSmoothing) * frac_[j] + kSmoothing / alloc_dim);
     }
   }
+}
+
+void ExpertPolicy::SplitForReward(SubAreaBatch& sub, int r, int connected, double remaining) {
+  // Maximise sum_i w_res x_i - w_comp c_i x_i^2 over the served SDs (frac_ > 0) with x_i >= its
+  // minimum m_i and sum x_i <= sum m_i + remaining. KKT: x_i = max(m_i, (w_res - lambda) /
+  // (2 w_comp c_i)), with lambda >= 0 the smallest price whose shares fit; what is left goes
+  // to idle (a negative marginal gain: more f costs more energy than it earns).
+  const double w_res = params_.weights[kRes], w_comp = params_.weights[kComp];
+  const double dc_max = params_.task_bits_max * params_.cycles_per_bit_max;
+  const int idle = params_.AllocDim() - 1;
+  double budget = remaining;
+  for (int k = 0; k < connected; ++k) budget += frac_[k];
+  auto share = [&](int k, double lambda) {
+    const int local = sub.ConnectedLocal(r, k);
+    const double c = sub.task_bits(r, local) * sub.task_cycles_per_bit(r, local) / dc_max;
+    const double best = w_comp > 0 && c > 0 ? (w_res - lambda) / (2.0 * w_comp * c)
+                                            : std::numeric_limits<double>::infinity();
+    return std::max(frac_[k], best);
+  };
+  auto total = [&](double lambda) {
+    double sum = 0;
+    for (int k = 0; k < connected; ++k) {
+      if (frac_[k] > 0) sum += share(k, lambda);
+    }
+    return sum;
+  };
+  double lambda = 0;
+  if (total(0) > budget) {
+    // total() falls with lambda and equals sum m_i <= budget at lambda = w_res.
+    double lo = 0, hi = std::max(w_res, 0.0);
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (total(mid) > budget ? lo : hi) = mid;
+    }
+    lambda = hi;
+  }
+  double used = 0;
+  for (int k = 0; k < connected; ++k) {
+    if (frac_[k] > 0) frac_[k] = share(k, lambda);
+    used += frac_[k];
+  }
+  frac_[idle] += std::max(0.0, budget - used);
 }
 
 }  // namespace uavmec::sim

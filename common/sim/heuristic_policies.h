@@ -29,7 +29,8 @@ class RandomPolicy : public Policy {
 // among the SDs so allocated in proportion to their f_min (decision: docs/model.md section 10: the
 // paper leaves "the remainder" unassigned; giving it to the SDs being served shortens their delay
 // and is what r_Res pays for); idle only when nothing is allocated. The simplex is smoothed into
-// the Dirichlet's support: (1 - 1e-3) a2 + 1e-3 / (S + 1).
+// the Dirichlet's support: (1 - 1e-3) a2 + 1e-3 / (S + 1). With expert.kind
+// EXPERT_REWARD_ALLOCATION the remainder is split to maximise the slot's r_Res and r_Comp terms.
 class ExpertPolicy : public Policy {
  public:
   ExpertPolicy(const SimParams& params, const SubAreaBatch& sub);
@@ -38,6 +39,9 @@ class ExpertPolicy : public Policy {
   static constexpr double kSmoothing = 1e-3;
 
  private:
+  // expert.kind EXPERT_REWARD_ALLOCATION: frac_ holds each served SD's minimum share; adds
+  // `remaining` where the slot's reward terms gain most (or to idle where they would lose).
+  void SplitForReward(SubAreaBatch& sub, int r, int connected, double remaining);
   SimParams params_;
   int num_sds_;
   std::vector<double> pair_dist_, pair_rate_;  // [candidate][sd], fixed by the layout

@@ -8,6 +8,8 @@
 namespace uavmec::sim {
 
 enum class StartPosition { kCentre, kUniform };
+// How the Expert splits the capacity left after every served SD has its f_min (ExpertPolicy).
+enum class ExpertAllocation { kProportionalToFmin, kRewardOptimal };
 
 struct SimParams {
   // Scenario (section 1).
@@ -56,6 +58,9 @@ struct SimParams {
   double fairness_lambda = 1;
   double gamma_ref = 10;
   std::array<double, 6> weights = {100, 5, 20, 20, 10, 1};  // off, num, res, move, comp, u2u
+
+  // The Expert (expert.kind).
+  ExpertAllocation expert_allocation = ExpertAllocation::kProportionalToFmin;
 
   double SubAreaWidth() const { return area_m / grid_cols; }
   double SubAreaHeight() const { return area_m / grid_rows; }
