@@ -142,7 +142,7 @@ wait_for_batch() {
   exec {fd}< <(tail -n +1 -F "$log" 2> /dev/null)
   tailpid=$!
   while IFS= read -r -t 60 -u "$fd" line; do
-    if [[ $line == *"] batch $batch: "* ]]; then
+    if [[ $line == *"info: batch $batch: "* ]]; then
       "$@"
       found=0
       break
