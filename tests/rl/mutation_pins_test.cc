@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "nn/normalizer.h"
@@ -249,6 +250,19 @@ TEST(ExpertSampleCollection, APartialLastBatchHoldsOnlyTheEpisodesAskedFor) {
     ASSERT_EQ(tail[u].count, 2 * p.slots);
     const std::size_t first_tail = static_cast<std::size_t>(4 * p.slots * p.ObsDim());
     EXPECT_EQ(std::vector<float>(six[u].obs.begin() + first_tail, six[u].obs.end()), tail[u].obs);
+  }
+}
+
+// Sync mode consumes batch v at version v: with sync_lag 0 a trajectory of batch v + 1 cannot
+// have been played yet ("future"); with sync_lag 1 it is the pipelined next batch and is taken.
+TEST(SyncBatches, OneBatchAheadIsFutureAtLagZeroAndTakenAtLagOne) {
+  for (const int lag : {0, 1}) {
+    LearnerCore core(
+        WithAlgorithm(SmallConfig("run { sync_lag: " + std::to_string(lag) + " }"), "ppo"));
+    auto ahead = Rollout(core, 1);  // played with version 0: batch 1 while the core is at 0
+    EXPECT_EQ(core.AddTrajectory(ahead[0]), lag == 0 ? "future" : "") << "lag " << lag;
+    auto two_ahead = Rollout(core, 2);
+    EXPECT_EQ(core.AddTrajectory(two_ahead[0]), "future") << "lag " << lag;
   }
 }
 

@@ -2,6 +2,8 @@
 // weight normaliser, and a trajectory's fallback count cannot exceed its steps.
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include "test_util.h"
 #include "transport/convert.h"
 #include "transport/validate.h"
@@ -35,6 +37,23 @@ TEST(TrajectoryEdges, FallbackSlotsAreCappedAtTheTrajectorysSteps) {
   EXPECT_EQ(ToTrajectory(data.sample, static_cast<int>(dims.slots)).fallback_slots, 12);
   data.sample.fallback_slots = 4000000000u;
   EXPECT_EQ(ToTrajectory(data.sample, static_cast<int>(dims.slots)).fallback_slots, 12);
+}
+
+// An allocation is a point of the simplex to within 1e-3 (float rounding of a renormalised
+// Dirichlet sample): off by 5e-4 it is taken, off by 0.01 or 0.05 it is refused, naming a2.
+TEST(TrajectoryEdges, AllocationsMustSumToOneWithin1e3) {
+  const RunDims dims = SmallDims();
+  for (const double off : {5e-4, 1e-2, 5e-2}) {
+    TrajectoryData data(dims);
+    data.a2[dims.alloc_dim] += static_cast<float>(off);  // step 1's first component
+    const SampleCheck c = CheckTrajectory(data.sample, dims);
+    if (off < 1e-3) {
+      EXPECT_TRUE(c.ok()) << off << ": " << c.message();
+    } else {
+      EXPECT_EQ(c.cause(), RejectCause::kRange) << off;
+      EXPECT_NE(c.message().find("a2"), std::string::npos) << c.message();
+    }
+  }
 }
 
 }  // namespace
