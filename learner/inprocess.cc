@@ -55,8 +55,6 @@ int RunInProcess(const LearnerOptions& o) {
     actor_versions[u] = core.version(u);
     recorders.emplace_back(u, replicas, params.slots, params.ObsDim(), params.AllocDim());
   }
-  std::vector<rl::Actor*> actor_ptrs;
-  for (auto& a : actors) actor_ptrs.push_back(&a);
   rl::MetricsWriter metrics(o.out_dir + "/metrics.csv", !o.resume_dir.empty(),
                             core.algorithm().MetricNames());
   const auto start = std::chrono::steady_clock::now();
@@ -74,7 +72,7 @@ int RunInProcess(const LearnerOptions& o) {
         sampling[u].Seed(rl::SamplingSeed(seed, first, u));
         actors[u].set_exploration(rl::ExplorationAt(cfg, actor_versions[u]));
       }
-      rl::PlayRecorded(world, actor_ptrs.data(), sampling.data(), recorders.data());
+      rl::PlayRecorded(world, actors, sampling.data(), recorders.data());
       for (int u = 0; u < params.num_uavs; ++u) {
         played->push_back(std::move(recorders[u].trajectory()));
       }

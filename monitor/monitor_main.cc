@@ -77,7 +77,7 @@ int Status(const Options& o) {
   double next_render = start;
   auto gone = [&](dds_instance_handle_t h) {
     const auto it = process_of.find(h);
-    if (it != process_of.end()) board.OnLost(it->second, uavmec::MonotonicS());
+    if (it != process_of.end()) board.OnLost(it->second);
   };
   while (o.duration_s <= 0 || uavmec::MonotonicS() - start < o.duration_s) {
     process::ThrowIfStopped();

@@ -44,7 +44,7 @@ std::string HostOf(const std::string& process_id) {
 
 void StatusBoard::OnLearner(const uavmec_LearnerStatus& s, double now_s) {
   const std::string id = s.process_id;
-  seen_[id] = Seen{now_s, false, 0};
+  seen_[id] = Seen{now_s, false};
   LearnerRow& row = learners_[id];
   if (!row.has_window || s.episodes < row.window_start_episodes) {
     row.has_window = true;
@@ -63,15 +63,14 @@ void StatusBoard::OnLearner(const uavmec_LearnerStatus& s, double now_s) {
 
 void StatusBoard::OnWorker(const uavmec_WorkerStatus& s, double now_s) {
   const std::string id = s.process_id;
-  seen_[id] = Seen{now_s, false, 0};
+  seen_[id] = Seen{now_s, false};
   workers_[id] = s;
 }
 
-void StatusBoard::OnLost(const std::string& process_id, double now_s) {
+void StatusBoard::OnLost(const std::string& process_id) {
   const auto it = seen_.find(process_id);
   if (it == seen_.end() || it->second.lost) return;
   it->second.lost = true;
-  it->second.lost_at_s = now_s;
 }
 
 std::string StatusBoard::State(const Seen& seen, double now_s) const {

@@ -24,7 +24,7 @@ class StatusBoard {
   void OnWorker(const uavmec_WorkerStatus& s, double now_s);
   // The process's status writer lost its liveliness (killed, or cut off past the lease): it is
   // shown LOST until a sample of it arrives again.
-  void OnLost(const std::string& process_id, double now_s);
+  void OnLost(const std::string& process_id);
 
   // The table: a learner section (run, process, version, episodes, ep/s, policy lag, expert
   // buffer, drops by cause, state) and a worker section (run, group, uav, host, version,
@@ -40,7 +40,6 @@ class StatusBoard {
   struct Seen {
     double last_s = 0;
     bool lost = false;
-    double lost_at_s = 0;
   };
   struct LearnerRow {
     uavmec_LearnerStatus status{};  // sequences not kept: `missing` is summarised as a count

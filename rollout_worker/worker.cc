@@ -494,8 +494,8 @@ class Worker {
     PublishState(0);
     Gather(0);
     OneUavWorld world{this};
-    rl::Actor* actor = &actor_;
-    rl::PlayRecorded(world, &actor, &rng, &recorder_);
+    rl::Actor* actors[] = {&actor_};
+    rl::PlayRecorded(world, actors, &rng, &recorder_);
     exchange_.EndEpisode();
     PublishTrajectory(batch);
     ++batches_played_;

@@ -47,20 +47,24 @@ class TrajectoryRecorder {
 
 void CopyEpisodeStats(const sim::EpisodeStats& s, float* out);  // kNumEpisodeFields values
 
+// The actor behind an element of a container of actors (by value, pointer or unique_ptr).
+inline Actor& AsActor(Actor& a) { return a; }
+inline Actor& AsActor(Actor* a) { return *a; }
+inline Actor& AsActor(const std::unique_ptr<Actor>& a) { return *a; }
+
 // Plays `world`'s current episodes (already Reset) with actors[i], sampling from rngs[i], and
 // records them into recorders[i] (already Begun), which it Finishes: the behaviour rollout of the
 // in-process driver, the rollout worker, the tests and the benchmarks. `world` is a sim::World or
 // a one-UAV view as sim::PlayEpisodes takes, with obs(i), a1(i), a2(i), reward(i), terms(i),
-// replicas() and sub(i).
-template <typename WorldLike>
-void PlayRecorded(WorldLike& world, Actor* const* actors, Rng* rngs,
-                  TrajectoryRecorder* recorders) {
+// replicas() and sub(i); `actors` anything indexable whose elements AsActor takes.
+template <typename WorldLike, typename Actors>
+void PlayRecorded(WorldLike& world, Actors&& actors, Rng* rngs, TrajectoryRecorder* recorders) {
   const int replicas = world.replicas();
   sim::PlayEpisodes(
       world,
       [&](int i, int slot) {
-        actors[i]->Act(world.obs(i), replicas, &rngs[i], world.a1(i), world.a2(i),
-                       recorders[i].logp_flight(slot), recorders[i].logp_alloc(slot));
+        AsActor(actors[i]).Act(world.obs(i), replicas, &rngs[i], world.a1(i), world.a2(i),
+                               recorders[i].logp_flight(slot), recorders[i].logp_alloc(slot));
         recorders[i].RecordActions(slot, world.obs(i), world.a1(i), world.a2(i));
       },
       [&](int i, int slot) { recorders[i].RecordOutcome(slot, world.reward(i), world.terms(i)); });

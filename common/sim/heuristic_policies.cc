@@ -55,6 +55,7 @@ ExpertPolicy::ExpertPolicy(const SimParams& params, const SubAreaBatch& sub)
   }
   by_fmin_.resize(params.max_served);
   frac_.resize(params.AllocDim());
+  cost_.resize(params.AllocDim());
 }
 
 void ExpertPolicy::Act(SubAreaBatch& sub, const float*, float* a1, float* a2) {
@@ -145,10 +146,13 @@ void ExpertPolicy::SplitForReward(SubAreaBatch& sub, int r, int connected, doubl
   const double dc_max = params_.task_bits_max * params_.cycles_per_bit_max;
   const int idle = params_.AllocDim() - 1;
   double budget = remaining;
-  for (int k = 0; k < connected; ++k) budget += frac_[k];
-  auto share = [&](int k, double lambda) {
+  for (int k = 0; k < connected; ++k) {
+    budget += frac_[k];
     const int local = sub.ConnectedLocal(r, k);
-    const double c = sub.task_bits(r, local) * sub.task_cycles_per_bit(r, local) / dc_max;
+    cost_[k] = sub.task_bits(r, local) * sub.task_cycles_per_bit(r, local) / dc_max;
+  }
+  auto share = [&](int k, double lambda) {
+    const double c = cost_[k];
     const double best = w_comp > 0 && c > 0 ? (w_res - lambda) / (2.0 * w_comp * c)
                                             : std::numeric_limits<double>::infinity();
     return std::max(frac_[k], best);

@@ -47,6 +47,7 @@ class ExpertPolicy : public Policy {
   std::vector<double> pair_dist_, pair_rate_;  // [candidate][sd], fixed by the layout
   std::vector<int> by_fmin_;
   std::vector<double> frac_;
+  std::vector<double> cost_;  // SplitForReward: each connected SD's D C / (D_max C_max)
 };
 
 }  // namespace uavmec::sim

@@ -256,7 +256,7 @@ void CopyString(char* dst, std::size_t size, const std::string& src) {
 
 std::vector<std::string> FillDropCounters(const std::map<std::string, std::int64_t>& drops,
                                           uavmec_LearnerStatus* status) {
-  const std::map<std::string, uint32_t uavmec_LearnerStatus::*> field = {
+  static const std::map<std::string, uint32_t uavmec_LearnerStatus::*> field = {
       {"stale", &uavmec_LearnerStatus::dropped_stale},
       {"future", &uavmec_LearnerStatus::dropped_future},
       {"dims", &uavmec_LearnerStatus::dropped_dims},

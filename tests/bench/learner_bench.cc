@@ -107,9 +107,7 @@ struct UpdateFixture {
       rec.back().Begin(0, 0, 0, 0);
       rng.emplace_back(2 + u);
     }
-    std::vector<rl::Actor*> actor_ptrs;
-    for (auto& a : actors) actor_ptrs.push_back(&a);
-    rl::PlayRecorded(world, actor_ptrs.data(), rng.data(), rec.data());
+    rl::PlayRecorded(world, actors, rng.data(), rec.data());
     for (int u = 0; u < p.num_uavs; ++u) batch.push_back(rec[u].trajectory());
     expert = rl::CollectExpertSamples(p, layout, 16, 3, 0, 64);
   }

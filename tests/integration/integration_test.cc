@@ -317,9 +317,7 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
       rec.back().Begin(0, first, v, 0);
       rng.emplace_back(rl::SamplingSeed(cfg.run().seed(), first, u));
     }
-    std::vector<rl::Actor*> actor_ptrs;
-    for (auto& a : actors) actor_ptrs.push_back(&a);
-    rl::PlayRecorded(world, actor_ptrs.data(), rng.data(), rec.data());
+    rl::PlayRecorded(world, actors, rng.data(), rec.data());
     const rl::Trajectory& good = rec[0].trajectory();
 
     // The bad ones first, each from a sender slot of its own so no good fragment_seq is spent.

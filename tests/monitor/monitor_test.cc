@@ -183,7 +183,7 @@ TEST(StatusBoard, WorkersAreLiveThenQuietThenLostAndBackOnANewSample) {
   board.OnWorker(Worker("worker@h2:20", 0, 1), 100.0);
   EXPECT_EQ(board.StateOf("worker@h2:20", 100.0 + kQuietS - 0.1), "live");
   EXPECT_EQ(board.StateOf("worker@h2:20", 100.0 + kQuietS + 0.1), "quiet");
-  board.OnLost("worker@h2:20", 101.0);
+  board.OnLost("worker@h2:20");
   EXPECT_EQ(board.StateOf("worker@h2:20", 101.0), "LOST");
   EXPECT_EQ(board.StateOf("nobody", 101.0), "");
   board.OnWorker(Worker("worker@h2:20", 0, 1), 102.0);
@@ -205,7 +205,7 @@ TEST(StatusBoard, RenderShowsEveryProcessWithItsFigures) {
   board.OnLearner(Learner(480), 10.0);
   board.OnWorker(Worker("worker@h3:31", 1, 0), 10.0);
   board.OnWorker(Worker("worker@h2:20", 0, 1), 10.0);
-  board.OnLost("worker@h3:31", 11.0);
+  board.OnLost("worker@h3:31");
   const std::string t = board.Render(11.0);
   EXPECT_NE(t.find("learners: 1"), std::string::npos) << t;
   EXPECT_NE(t.find("episodes 480"), std::string::npos) << t;

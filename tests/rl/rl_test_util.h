@@ -47,9 +47,7 @@ inline std::vector<Trajectory> Rollout(const LearnerCore& core, std::int64_t bat
                      static_cast<std::uint64_t>(first_episode));
     rng.emplace_back(static_cast<std::uint64_t>(first_episode * 31 + u));
   }
-  std::vector<Actor*> actor_ptrs;
-  for (auto& a : actors) actor_ptrs.push_back(a.get());
-  PlayRecorded(world, actor_ptrs.data(), rng.data(), rec.data());
+  PlayRecorded(world, actors, rng.data(), rec.data());
   std::vector<Trajectory> out;
   for (int u = 0; u < p.num_uavs; ++u) out.push_back(rec[u].trajectory());
   return out;
