@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The paper's comparison (Liu et al., Sec. IV) in one command:
-#   deploy/reproduce.sh [--episodes N] [--seeds K] [--methods LIST] [--out DIR] [--config F] [--dds]
+#   deploy/reproduce.sh [--episodes N] [--seeds K] [--methods LIST] [--out DIR] [--config F]
+#                       [--jobs J] [--dds]
 # Trains every (method, seed) cell, seeds 1..K, in process (bit-identical to a sync run over DDS,
 # docs/architecture.md) or with --dds through deploy/run_local.sh; evaluates every learned policy,
 # and Random and the Expert, on the same tasks; then uavmec_compare writes into DIR fig3a/b/c.svg
@@ -13,19 +14,25 @@
 #                  random and expert)
 #   --out DIR      job folder (default runs/reproduce); DIR/cells/M_sS holds one cell
 #   --config F     scenario and settings (default deploy/configs/paper.pbtxt)
-#   --dds          train every cell over DDS with deploy/run_local.sh
+#   --jobs J       cells trained at once in process (default: the cores, nproc), each learner then
+#                  on nproc / J threads; a learner's result does not depend on its thread count, so
+#                  any J gives the same cells bit for bit. Cells of a small batch keep two threads
+#                  busy only part of the time, so one thread per cell trains more cells per hour.
+#   --dds          train every cell over DDS with deploy/run_local.sh (one cell at a time: a cell
+#                  is then five processes)
 # Resumes: a cell whose checkpoint has N episodes and whose evaluation is newer is not trained
 # again; an interrupted in-process cell continues from its last checkpoint. Binaries come from
 # UAVMEC_BIN (default build/bin).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin=${UAVMEC_BIN:-$here/build/bin}
-episodes=4000 seeds=5 methods_arg="" out=$here/runs/reproduce dds=0
+episodes=4000 seeds=5 methods_arg="" out=$here/runs/reproduce dds=0 jobs=""
 config=$here/deploy/configs/paper.pbtxt
 eval_episodes=20 eval_seed=2026
-# Seconds per training episode in process on this 2-core machine, unloaded: the ETA's start, scaled
-# by how fast the methods timed in this job ran against their own entry; others get "other".
-prior_rates="ppo 0.0025 dppoil 0.0029 mappo 0.0022 ddpg 0.008 maddpg 0.016 other 0.005"
+# Seconds per training episode of one cell in process on one thread of this 2-core machine, unloaded:
+# the ETA's start, scaled by how fast the methods timed in this job ran against their own entry;
+# others get "other". Also the order of the cells within a seed (dearest first).
+prior_rates="ppo 0.0030 dppoil 0.0035 mappo 0.0032 ddpg 0.0067 maddpg 0.0116 other 0.005"
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -34,6 +41,7 @@ while [ $# -gt 0 ]; do
     --methods) methods_arg=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --config) config=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
     --dds) dds=1; shift ;;
     -h|--help) awk 'NR > 1 && /^#/ {sub(/^# ?/, ""); print; next} NR > 1 {exit}' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
@@ -42,6 +50,15 @@ done
 die() { echo "reproduce.sh: $*" >&2; exit 2; }
 [[ $episodes =~ ^[1-9][0-9]*$ ]] || die "--episodes must be a positive integer"
 [[ $seeds =~ ^[1-9][0-9]*$ ]] || die "--seeds must be a positive integer"
+cores=$(nproc)
+if [ -z "$jobs" ]; then
+  jobs=$cores
+  [ $dds = 1 ] && jobs=1
+fi
+[[ $jobs =~ ^[1-9][0-9]*$ ]] || die "--jobs must be a positive integer"
+[ $dds = 1 ] && [ "$jobs" -gt 1 ] && die "--dds trains one cell at a time (each is a learner, its workers and the expert); drop --jobs"
+threads=$(( cores / jobs ))
+[ "$threads" -ge 1 ] || threads=1
 for b in uavmec_learner uavmec_eval uavmec_compare; do
   [ -x "$bin/$b" ] || die "$bin/$b missing: run 'bash deploy/setup.sh build' first (or set UAVMEC_BIN)"
 done
@@ -126,12 +143,11 @@ fmt_time() {
 is_tty=0
 [ -t 1 ] && is_tty=1
 
-child=""
+declare -A running=()  # pid of a cell's background job -> "M S"
 on_interrupt() {
-  if [ -n "$child" ]; then
-    kill -TERM "$child" 2>/dev/null || true
-    wait "$child" 2>/dev/null || true
-  fi
+  local pid
+  for pid in "${!running[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for pid in "${!running[@]}"; do wait "$pid" 2>/dev/null || true; done
   echo
   echo "reproduce.sh: interrupted; the same command resumes (finished cells are kept)" >&2
   exit 130
@@ -169,13 +185,21 @@ evaluate() {  # evaluate DIR: the learned policy on the evaluation tasks, report
   mv "$dir/report.json.tmp" "$dir/report.json"
 }
 
-# The work left, and the seconds per episode of each method measured so far.
-declare -A todo rate
+# The work left, and the seconds per episode of each method measured so far (one cell's pace: with
+# J cells at once each runs at its own pace, J of them side by side).
+declare -A todo=() rate=()
 cells=()
 # Seed-major: after the first round every method has a cell and a measured pace, so partial results
-# cover every method and the ETA is right early.
+# cover every method and the ETA is right early. Within a seed the dearest method goes first, so
+# the job does not end on one long cell while the other cores idle.
+by_cost=$(for m in "${learned[@]}"; do
+  awk -v m="$m" -v priors="$prior_rates" 'BEGIN {
+    n = split(priors, p, " "); v = 0
+    for (i = 1; i < n; i += 2) { if (p[i] == m) v = p[i + 1]; if (p[i] == "other" && !v) o = p[i + 1] }
+    printf "%s %s\n", (v ? v : o), m }'
+done | sort -k1,1gr -s | cut -d' ' -f2)
 for ((s = 1; s <= seeds; s++)); do
-  for m in "${learned[@]}"; do
+  for m in $by_cost; do
     dir=$out/cells/${m}_s$s
     have=$(trained_episodes "$dir")
     if [ "$have" -ge "$episodes" ]; then left=0; elif [ $dds = 1 ]; then left=$episodes; else left=$((episodes - have)); fi
@@ -183,17 +207,16 @@ for ((s = 1; s <= seeds; s++)); do
     cells+=("$m $s")
   done
 done
-eta() {  # eta CELL EPISODES_LEFT_IN_IT: seconds for it and every cell after it, one awk call
-  local current=$1 left_now=$2 c m s after=0 rest="" rates=""
+eta() {  # eta: seconds until every cell is trained, from the episodes left and the paces, one awk call
+  local c m s rest="" rates=""
   for c in "${cells[@]}"; do
     m=${c% *} s=${c#* }
-    [ "$after" = 1 ] && rest+="$m ${todo[$m,$s]} "
-    [ "$c" = "$current" ] && after=1
+    [ "${todo[$m,$s]}" -gt 0 ] && rest+="$m ${todo[$m,$s]} "
   done
   for m in "${!rate[@]}"; do rates+="$m ${rate[$m]} "; done
-  # A method not timed yet runs at its prior, scaled by the timed methods' mean measured/prior.
-  awk -v cur="${current% *}" -v left="$left_now" -v rest="$rest" -v rates="$rates" \
-      -v priors="$prior_rates" '
+  # A method not timed yet runs at its prior, scaled by the timed methods' mean measured/prior. J
+  # cells share the cores: the work left over J, but never less than the longest cell left.
+  awk -v rest="$rest" -v rates="$rates" -v priors="$prior_rates" -v jobs="$jobs" '
     function pace(m) {
       if (m in got) return got[m]
       return (m in prior ? prior[m] : prior["other"]) * scale
@@ -207,27 +230,25 @@ eta() {  # eta CELL EPISODES_LEFT_IN_IT: seconds for it and every cell after it,
         ratio += r[i + 1] / (r[i] in prior ? prior[r[i]] : prior["other"])
       }
       scale = k ? ratio / k : 1
-      t = left * pace(cur)
+      t = 0; longest = 0
       n = split(rest, q, " ")
-      for (i = 1; i < n; i += 2) t += q[i + 1] * pace(q[i])
-      printf "%d\n", t
+      for (i = 1; i < n; i += 2) {
+        c = q[i + 1] * pace(q[i]); t += c
+        if (c > longest) longest = c
+      }
+      t /= jobs
+      printf "%d\n", (t > longest ? t : longest)
     }'
 }
 
-n_cells=${#cells[@]} done_cells=0
-for c in "${cells[@]}"; do
-  m=${c% *} s=${c#* }
-  dir=$out/cells/${m}_s$s
-  if [ "${todo[$m,$s]}" -eq 0 ]; then
-    evaluated "$dir" || evaluate "$dir"
-    done_cells=$((done_cells + 1))
-    continue
-  fi
+train_cell() {  # train_cell M S: trains one cell to the budget and evaluates it (a background job)
+  local m=$1 s=$2 dir=$out/cells/${1}_s$2 have learner logfile rc
   mkdir -p "$dir"
   have=$(ckpt_episodes "$dir")
   if [ $dds = 1 ]; then
     # The launcher starts a fresh run; a partial DDS cell starts again.
     rm -rf "$dir" && mkdir -p "$dir"
+    have=0
     "$here/deploy/run_local.sh" --algo "$m" --seed "$s" --episodes "$episodes" --config "$config" \
       --out "$dir" > "$dir/run_local.log" 2>&1 &
     logfile=$dir/run_local.log
@@ -237,56 +258,100 @@ for c in "${cells[@]}"; do
                           $c <= e' "$dir/metrics.csv" > "$dir/metrics.csv.tmp"
     mv "$dir/metrics.csv.tmp" "$dir/metrics.csv"
     log "resume $m seed $s at $have episodes"
-    "$bin/uavmec_learner" --inprocess --quiet --resume "$dir" --episodes "$episodes" --out "$dir" \
-      > "$dir/learner.log" 2>&1 &
+    "$bin/uavmec_learner" --inprocess --quiet --threads "$threads" --resume "$dir" \
+      --episodes "$episodes" --out "$dir" > "$dir/learner.log" 2>&1 &
     logfile=$dir/learner.log
   else
     rm -f "$dir/metrics.csv"
-    "$bin/uavmec_learner" --inprocess --quiet --config "$config" --algo "$m" --seed "$s" \
-      --episodes "$episodes" --out "$dir" > "$dir/learner.log" 2>&1 &
+    "$bin/uavmec_learner" --inprocess --quiet --threads "$threads" --config "$config" --algo "$m" \
+      --seed "$s" --episodes "$episodes" --out "$dir" > "$dir/learner.log" 2>&1 &
     logfile=$dir/learner.log
   fi
-  child=$!
+  learner=$!
+  # SIGTERM makes the learner write its checkpoint and exit, so the job resumes the cell later.
+  trap 'kill -TERM $learner 2>/dev/null; wait $learner; exit 143' TERM
+  local cell_start
   cell_start=$(date +%s)
-  first=$(metrics_episodes "$dir")
-  [ $is_tty = 0 ] && echo "[$done_cells/$n_cells cells] $m seed $s: training ($episodes episodes)"
-  shown=-1
-  while kill -0 "$child" 2>/dev/null; do
-    if [ $is_tty = 1 ] && [ "$SECONDS" -ne "$shown" ]; then
-      shown=$SECONDS
-      now_e=$(metrics_episodes "$dir")
-      spent=$(( $(date +%s) - cell_start ))
-      # The cell's own pace once it has gone far enough to measure; before that, the method's.
-      if [ $((now_e - first)) -gt $((episodes / 20)) ] && [ "$spent" -gt 0 ]; then
-        rate[$m]=$(awk -v t="$spent" -v e="$((now_e - first))" 'BEGIN {print t / e}')
-      fi
-      printf '\r[%d/%d cells done] %s seed %d: %d/%d episodes | elapsed %s | ETA %s\033[K' \
-        "$done_cells" "$n_cells" "$m" "$s" "$now_e" "$episodes" "$(fmt_time $(( $(date +%s) - start )))" \
-        "$(fmt_time "$(eta "$c" $((episodes - now_e)))")"
-    fi
-    sleep 0.25
-  done
   set +e
-  wait "$child"
+  wait "$learner"
   rc=$?
   set -e
-  child=""
+  trap - TERM
   if [ $rc -ne 0 ]; then
-    echo
     tail -n 5 "$logfile" >&2
-    die "training $m seed $s failed (exit $rc); see $logfile"
+    echo "reproduce.sh: training $m seed $s failed (exit $rc); see $logfile" >&2
+    exit 1
   fi
-  spent=$(( $(date +%s) - cell_start ))
   # The learner exits 0 only once its checkpoint holds the budget; the marker spares a resumed job
   # reading every checkpoint again.
   metrics_episodes "$dir" > "$dir/trained"
-  trained=$(( $(cat "$dir/trained") - have ))
-  [ $dds = 1 ] && trained=$(cat "$dir/trained")
-  [ "$trained" -gt 0 ] && rate[$m]=$(awk -v t="$spent" -v e="$trained" 'BEGIN {print t / e}')
-  todo[$m,$s]=0
-  log "trained $m seed $s: $trained episodes in ${spent}s"
+  log "trained $m seed $s: $(( $(cat "$dir/trained") - have )) episodes in $(( $(date +%s) - cell_start ))s"
   evaluate "$dir"
-  done_cells=$((done_cells + 1))
+}
+
+n_cells=${#cells[@]} done_cells=0 next=0
+declare -A cell_start=() cell_first=()
+progress() {  # one line: cells done, each running cell's episodes, elapsed, ETA
+  local pid m s dir now_e parts=""
+  for pid in "${!running[@]}"; do
+    m=${running[$pid]% *} s=${running[$pid]#* }
+    dir=$out/cells/${m}_s$s
+    now_e=$(metrics_episodes "$dir")
+    # The cell's own pace once it has gone far enough to measure; before that, the method's.
+    local spent=$(( $(date +%s) - ${cell_start[$pid]} )) first=${cell_first[$pid]}
+    if [ $((now_e - first)) -gt $((episodes / 20)) ] && [ "$spent" -gt 0 ]; then
+      rate[$m]=$(awk -v t="$spent" -v e="$((now_e - first))" 'BEGIN {print t / e}')
+    fi
+    [ "$now_e" -lt "$first" ] && now_e=$first
+    todo[$m,$s]=$((episodes - now_e))
+    parts+="${parts:+, }$m s$s $now_e/$episodes"
+  done
+  printf '\r[%d/%d cells done] %s | elapsed %s | ETA %s\033[K' "$done_cells" "$n_cells" "$parts" \
+    "$(fmt_time $(( $(date +%s) - start )))" "$(fmt_time "$(eta)")"
+}
+while [ "$next" -lt "$n_cells" ] || [ ${#running[@]} -gt 0 ]; do
+  # Start cells while a slot is free; finished ones only need their evaluation checked.
+  while [ "$next" -lt "$n_cells" ] && [ ${#running[@]} -lt "$jobs" ]; do
+    c=${cells[$next]} next=$((next + 1))
+    m=${c% *} s=${c#* }
+    dir=$out/cells/${m}_s$s
+    if [ "${todo[$m,$s]}" -eq 0 ]; then
+      evaluated "$dir" || evaluate "$dir"
+      done_cells=$((done_cells + 1))
+      continue
+    fi
+    [ $is_tty = 0 ] && echo "[$done_cells/$n_cells cells] $m seed $s: training ($episodes episodes)"
+    first=0
+    [ $dds = 1 ] || first=$(ckpt_episodes "$dir")
+    train_cell "$m" "$s" &
+    running[$!]="$m $s"
+    cell_start[$!]=$(date +%s)
+    cell_first[$!]=$first
+  done
+  [ $is_tty = 1 ] && progress
+  sleep 0.5
+  for pid in "${!running[@]}"; do
+    kill -0 "$pid" 2>/dev/null && continue
+    m=${running[$pid]% *} s=${running[$pid]#* }
+    set +e
+    wait "$pid"
+    rc=$?
+    set -e
+    unset "running[$pid]"
+    if [ $rc -ne 0 ]; then
+      echo
+      for other in "${!running[@]}"; do kill -TERM "$other" 2>/dev/null || true; done
+      for other in "${!running[@]}"; do wait "$other" 2>/dev/null || true; done
+      die "training $m seed $s failed; the other cells stopped at their checkpoints (the same command resumes)"
+    fi
+    dir=$out/cells/${m}_s$s
+    trained=$(( $(cat "$dir/trained") - ${cell_first[$pid]} ))
+    spent=$(( $(date +%s) - ${cell_start[$pid]} ))
+    [ "$trained" -gt 0 ] && [ "$spent" -gt 0 ] && rate[$m]=$(awk -v t="$spent" -v e="$trained" 'BEGIN {print t / e}')
+    todo[$m,$s]=0
+    done_cells=$((done_cells + 1))
+    [ $is_tty = 0 ] && echo "[$done_cells/$n_cells cells] $m seed $s: trained and evaluated"
+  done
 done
 [ $is_tty = 1 ] && [ "$n_cells" -gt 0 ] && printf '\r[%d/%d cells done] training finished in %s\033[K\n' \
   "$done_cells" "$n_cells" "$(fmt_time $(( $(date +%s) - start )))"

@@ -1,5 +1,6 @@
 // deploy/reproduce.sh end to end on tiny budgets: every output file, a results row per method, a
-// claims row per claim, and a second run that trains nothing again.
+// claims row per claim, a second run that trains nothing again, and cells trained two at a time
+// equal to cells trained one at a time, bit for bit.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -30,15 +31,22 @@ class Reproduce : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
   // Runs the script to the end and returns its log.
-  std::string Run(const std::string& log) {
+  std::string Run(const std::string& log, const std::string& jobs = "2",
+                  const std::string& methods = "ppo,mappo,random,expert",
+                  const std::string& out = "out") {
     testing::Process p(
         {"/bin/bash", std::string(UAVMEC_SOURCE_DIR) + "/deploy/reproduce.sh", "--episodes", "64",
-         "--seeds", "2", "--methods", "ppo,mappo,random,expert", "--out", dir_ + "/out"},
+         "--seeds", "2", "--methods", methods, "--jobs", jobs, "--out", dir_ + "/" + out},
         dir_ + "/" + log);
     const auto rc = p.Wait(90s);
     EXPECT_TRUE(rc.has_value()) << "reproduce.sh did not finish; log:\n" << p.Log();
     EXPECT_EQ(rc.value_or(-1), 0) << p.Log();
     return p.Log();
+  }
+  static std::string Slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    EXPECT_TRUE(in.good()) << path;
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   }
   std::string dir_;
 };
@@ -81,6 +89,15 @@ TEST_F(Reproduce, TinyBudgetWritesEveryOutputAndResumes) {
   const std::string again = Run("second.log");
   EXPECT_EQ(fs::last_write_time(out + "/cells/ppo_s1/latest.ckpt"), stamp);
   EXPECT_EQ(again.find("training"), std::string::npos) << again;
+
+  // The learner's result does not depend on its thread count, so two cells at once on one thread
+  // each (above) end exactly where one cell at a time on two threads does.
+  Run("serial.log", "1", "ppo,mappo", "serial");
+  for (const char* cell : {"ppo_s1", "ppo_s2", "mappo_s1", "mappo_s2"}) {
+    EXPECT_EQ(Slurp(out + "/cells/" + cell + "/latest.ckpt"),
+              Slurp(dir_ + "/serial/cells/" + cell + "/latest.ckpt"))
+        << cell;
+  }
 }
 
 }  // namespace
