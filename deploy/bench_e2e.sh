@@ -25,8 +25,8 @@ done
 out=$(mktemp -d /tmp/uavmec_bench.XXXX)
 config=$here/deploy/configs/paper.pbtxt
 slots=30 uavs=4
-last_wall() { tail -n 1 "$1" | cut -d, -f5; }
-median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+# shellcheck source=deploy/bench_lib.sh
+. "$here/deploy/bench_lib.sh"
 echo "algo $algo, $episodes episodes, sync_lag $sync_lag, $repeat run(s) of each mode per G, $(nproc) cores"
 printf '%-7s %-10s %12s %16s %12s %18s\n' groups mode wall_s agent_steps/s dds/inproc "60k episodes (s)"
 for g in $group_list; do

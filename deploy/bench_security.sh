@@ -25,8 +25,8 @@ out=$(mktemp -d /tmp/uavmec_bench_security.XXXX)
 slots=30 uavs=4
 modes=(plain signed encrypted)
 flags_plain=() flags_signed=(--secure --signed --pki "$out/pki") flags_encrypted=(--secure --pki "$out/pki")
-last_wall() { tail -n 1 "$1" | cut -d, -f5; }
-median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+# shellcheck source=deploy/bench_lib.sh
+. "$here/deploy/bench_lib.sh"
 echo "algo $algo, $episodes episodes, $groups group(s), sync_lag $sync_lag, $repeat round(s) of plain/signed/encrypted, $(nproc) cores"
 declare -A walls ratios
 for ((i = 0; i < repeat; i++)); do

@@ -13,7 +13,8 @@
 namespace {
 
 int Run(int argc, char** argv) {
-  CLI::App app{"uavmec_learner: DPPOIL / PPO / MAPPO learner for UAV-assisted MEC"};
+  CLI::App app{
+      "uavmec_learner: the DPPOIL / PPO / MAPPO / DDPG / MADDPG learner for UAV-assisted MEC"};
   std::string algo, config_path, out_dir = "runs/latest", resume_dir;
   std::int64_t episodes = 0;
   std::uint64_t seed = 0;
@@ -42,7 +43,8 @@ int Run(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--out", out_dir, "Run folder: metrics.csv, latest.ckpt")->capture_default_str();
   app.add_option("--resume", resume_dir, "Continue from DIR/latest.ckpt (its config wins)");
-  app.add_option("--threads", threads, "Threads for the per-UAV updates")
+  app.add_option("--threads", threads,
+                 "Threads for the per-UAV updates (the result does not depend on it)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   app.add_flag("--print-config", print_config, "Print the effective config and exit");

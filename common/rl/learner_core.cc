@@ -7,6 +7,7 @@
 #include <thread>
 #include <tuple>
 
+#include "base/clock.h"
 #include "config/config.h"
 #include "rl/checkpoint_state.h"
 
@@ -242,8 +243,10 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
       env_steps_ += t.agent_steps();
     }
   }
+  const auto update_start = std::chrono::steady_clock::now();
   std::vector<UpdateStats> stats = algorithm_->Update(
       round, [this](int count, const std::function<void(int)>& task) { RunParallel(count, task); });
+  last_update_s_ = SecondsSince(update_start);
   for (int a : ready) {
     pending_[a].erase(pending_[a].begin(), pending_[a].begin() + per_agent);
     ++versions_[a];

@@ -90,6 +90,9 @@ class LearnerCore {
   // that update minus the version that played each (mean and max; 0 before any update).
   double last_policy_lag_mean() const { return last_lag_mean_; }
   std::int64_t last_policy_lag_max() const { return last_lag_max_; }
+  // Seconds the last UpdateReady spent in the algorithm's update (the learning itself, without
+  // waiting for data), on the monotonic clock: what the learner costs per sample.
+  double last_update_s() const { return last_update_s_; }
 
   checkpoint::Checkpoint ToCheckpoint() const;
   // Restores everything a checkpoint holds; throws std::invalid_argument naming what does not
@@ -116,6 +119,7 @@ class LearnerCore {
   std::vector<double> last_episode_means_;
   double last_lag_mean_ = 0;
   std::int64_t last_lag_max_ = 0;
+  double last_update_s_ = 0;
   Rng rng_;
 };
 

@@ -41,6 +41,7 @@ RoundMetrics MakeRoundMetrics(const LearnerCore& core, const std::vector<UpdateS
   m.fallback_slots = core.fallback_slots();
   m.policy_lag_mean = core.last_policy_lag_mean();
   m.policy_lag_max = core.last_policy_lag_max();
+  m.update_s = core.last_update_s();
   return m;
 }
 
@@ -54,7 +55,7 @@ MetricsWriter::MetricsWriter(const std::string& path, bool append,
   if (!append || !exists) {
     std::fputs(kRunColumns, file_);
     for (const auto& c : algorithm_columns_) std::fprintf(file_, ",%s", c.c_str());
-    std::fputs(",drops,fallback_slots,policy_lag_mean,policy_lag_max\n", file_);
+    std::fputs(",drops,fallback_slots,policy_lag_mean,policy_lag_max,update_s\n", file_);
   }
   std::fflush(file_);
 }
@@ -72,9 +73,9 @@ void MetricsWriter::Write(const RoundMetrics& m) {
   for (const auto& c : algorithm_columns_) {
     std::fprintf(file_, ",%.6g", m.mean_stats.Has(c) ? m.mean_stats.Get(c) : 0.0);
   }
-  std::fprintf(file_, ",%lld,%lld,%.4g,%lld\n", static_cast<long long>(m.drops),
+  std::fprintf(file_, ",%lld,%lld,%.4g,%lld,%.6f\n", static_cast<long long>(m.drops),
                static_cast<long long>(m.fallback_slots), m.policy_lag_mean,
-               static_cast<long long>(m.policy_lag_max));
+               static_cast<long long>(m.policy_lag_max), m.update_s);
   std::fflush(file_);
 }
 

@@ -23,6 +23,8 @@ struct RoundMetrics {
   // LearnerCore::last_policy_lag_mean / _max of this round.
   double policy_lag_mean = 0;
   std::int64_t policy_lag_max = 0;
+  // LearnerCore::last_update_s of this round.
+  double update_s = 0;
 };
 
 // Averages the per-agent stats of one round, figure by figure; samples are summed.

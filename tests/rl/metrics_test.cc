@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -58,15 +59,16 @@ TEST(Metrics, RowsEndWithDropsAndTheCoresFallbackSlots) {
   EXPECT_FALSE(std::getline(in, extra));
   std::remove(path.c_str());
 
-  const std::string tail = ",value_loss,kl,drops,fallback_slots,policy_lag_mean,policy_lag_max";
+  const std::string tail =
+      ",value_loss,kl,drops,fallback_slots,policy_lag_mean,policy_lag_max,update_s";
   ASSERT_GE(header.size(), tail.size());
   EXPECT_EQ(header.substr(header.size() - tail.size()), tail) << header;
   const auto names = Fields(header), values = Fields(row);
-  // The run's 14 columns, the algorithm's, drops, fallback, the two lags.
-  ASSERT_EQ(names.size(), 14u + 2 + 2 + 2);
+  // The run's 14 columns, the algorithm's, drops, fallback, the two lags, the update time.
+  ASSERT_EQ(names.size(), 14u + 2 + 2 + 2 + 1);
   ASSERT_EQ(values.size(), names.size()) << row;
-  EXPECT_EQ(values[names.size() - 3], "11");
-  EXPECT_EQ(values[names.size() - 4], "3");
+  EXPECT_EQ(values[names.size() - 4], "11");
+  EXPECT_EQ(values[names.size() - 5], "3");
 }
 
 // Async: two UAVs played batch 1 with version 0 while the learner was at 1 (lag 1), two with
@@ -85,9 +87,12 @@ TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {
   ASSERT_EQ(core.UpdateReady().size(), 4u);
   EXPECT_DOUBLE_EQ(core.last_policy_lag_mean(), 0.5);
   EXPECT_EQ(core.last_policy_lag_max(), 1);
+  // A PPO update of four agents does real work: its time is measured, not left at 0.
+  EXPECT_GT(core.last_update_s(), 0.0);
   const RoundMetrics m = MakeRoundMetrics(core, {}, 1.0, 0);
   EXPECT_DOUBLE_EQ(m.policy_lag_mean, 0.5);
   EXPECT_EQ(m.policy_lag_max, 1);
+  EXPECT_EQ(m.update_s, core.last_update_s());
   const std::string path =
       ::testing::TempDir() + "/uavmec_metrics_lag_" + std::to_string(getpid()) + ".csv";
   {
@@ -100,9 +105,10 @@ TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {
   ASSERT_TRUE(std::getline(in, row));
   std::remove(path.c_str());
   const auto values = Fields(row);
-  ASSERT_GE(values.size(), 2u);
-  EXPECT_EQ(values[values.size() - 2], "0.5");
-  EXPECT_EQ(values[values.size() - 1], "1");
+  ASSERT_GE(values.size(), 3u);
+  EXPECT_EQ(values[values.size() - 3], "0.5");
+  EXPECT_EQ(values[values.size() - 2], "1");
+  EXPECT_DOUBLE_EQ(std::stod(values[values.size() - 1]), std::round(m.update_s * 1e6) / 1e6);
 }
 
 }  // namespace
