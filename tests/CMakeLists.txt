@@ -27,6 +27,7 @@ endfunction()
 
 uavmec_add_test(sim_test SOURCES sim/physics_test.cc sim/sub_area_test.cc sim/world_test.cc
                                  sim/heuristic_policies_test.cc sim/expert_reward_allocation_test.cc
+                                 sim/expert_lookahead_test.cc
                 LIBS uavmec_sim uavmec_config)
 uavmec_add_test(config_test SOURCES config/config_test.cc LIBS uavmec_config)
 target_compile_definitions(config_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

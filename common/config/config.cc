@@ -194,6 +194,12 @@ void ValidateConfig(const RunConfig& c) {
   if (c.run().groups() > 64) {
     throw ConfigError(Fail("run.groups", "must be <= 64", c.run().groups()));
   }
+  // A plan beyond the episode's end is clipped to it anyway: a larger value is a typo, and each
+  // slot of horizon costs the Expert a pass over every pair of waypoints in reach.
+  if (c.expert().lookahead_slots() > s.slots()) {
+    throw ConfigError(Fail("expert.lookahead_slots", "must not exceed scenario.slots",
+                           c.expert().lookahead_slots()));
+  }
   // log D is clipped below at reward_clip, -log(1 - D) above at -reward_clip: negative either way.
   if (c.gail().reward_clip() >= 0) {
     throw ConfigError(Fail("gail.reward_clip", "must be < 0", c.gail().reward_clip()));
@@ -294,6 +300,9 @@ sim::SimParams ToSimParams(const RunConfig& c) {
   p.expert_allocation = c.expert().kind() == Expert::EXPERT_REWARD_ALLOCATION
                             ? sim::ExpertAllocation::kRewardOptimal
                             : sim::ExpertAllocation::kProportionalToFmin;
+  p.expert_route = c.expert().route() == Expert::ROUTE_LOOKAHEAD ? sim::ExpertRoute::kLookahead
+                                                                 : sim::ExpertRoute::kGreedy;
+  p.expert_lookahead_slots = c.expert().lookahead_slots();
   p.layout_seed = s.layout_seed();
   p.blade_power_w = ph.blade_power_w();
   p.induced_power_w = ph.induced_power_w();

@@ -10,6 +10,8 @@ namespace uavmec::sim {
 enum class StartPosition { kCentre, kUniform };
 // How the Expert splits the capacity left after every served SD has its f_min (ExpertPolicy).
 enum class ExpertAllocation { kProportionalToFmin, kRewardOptimal };
+// How the Expert picks its flight (expert.route).
+enum class ExpertRoute { kGreedy, kLookahead };
 
 struct SimParams {
   // Scenario (section 1).
@@ -59,8 +61,10 @@ struct SimParams {
   double gamma_ref = 10;
   std::array<double, 6> weights = {100, 5, 20, 20, 10, 1};  // off, num, res, move, comp, u2u
 
-  // The Expert (expert.kind).
+  // The Expert (expert.kind, expert.route, expert.lookahead_slots).
   ExpertAllocation expert_allocation = ExpertAllocation::kProportionalToFmin;
+  ExpertRoute expert_route = ExpertRoute::kGreedy;
+  int expert_lookahead_slots = 2;
 
   double SubAreaWidth() const { return area_m / grid_cols; }
   double SubAreaHeight() const { return area_m / grid_rows; }

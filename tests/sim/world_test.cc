@@ -111,24 +111,28 @@ TEST(World, LayoutAssignsEverySdToTheCellThatContainsIt) {
 }
 
 TEST(World, SteadyStateSlotsMakeNoHeapAllocation) {
-  const SimParams p;
-  const Layout layout = Layout::Generate(p);
-  World world(p, layout, 16);
-  std::vector<ExpertPolicy> experts;
-  for (int u = 0; u < p.num_uavs; ++u) experts.emplace_back(p, world.sub(u));
-  world.Reset(1, 0);
-  const long before = g_allocations.load();
-  for (int episode = 0; episode < 2; ++episode) {
-    world.Reset(1, 16 * episode);
-    while (!world.Done()) {
-      world.Observe();
-      for (int u = 0; u < p.num_uavs; ++u) {
-        experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+  for (const ExpertRoute route : {ExpertRoute::kGreedy, ExpertRoute::kLookahead}) {
+    SimParams p;
+    p.expert_route = route;
+    const Layout layout = Layout::Generate(p);
+    World world(p, layout, 16);
+    std::vector<ExpertPolicy> experts;
+    for (int u = 0; u < p.num_uavs; ++u) experts.emplace_back(p, world.sub(u));
+    world.Reset(1, 0);
+    const long before = g_allocations.load();
+    for (int episode = 0; episode < 2; ++episode) {
+      world.Reset(1, 16 * episode);
+      while (!world.Done()) {
+        world.Observe();
+        for (int u = 0; u < p.num_uavs; ++u) {
+          experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+        }
+        world.Step();
       }
-      world.Step();
     }
+    EXPECT_EQ(g_allocations.load() - before, 0)
+        << (route == ExpertRoute::kLookahead ? "lookahead" : "greedy") << " route";
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 }  // namespace
