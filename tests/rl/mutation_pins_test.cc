@@ -4,11 +4,15 @@
 // MADDPG's per-agent rewards, episodes/s after a resume, and the Expert's sample count.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
 
+#include "nn/distributions.h"
+#include "nn/mlp.h"
 #include "nn/normalizer.h"
+#include "rl/actor.h"
 #include "rl/expert_buffer.h"
 #include "rl/gail.h"
 #include "rl/metrics.h"
@@ -140,6 +144,140 @@ TEST(GailDiscriminatorInput, FlightBeyondTheClipCountsAsTheClippedAction) {
   EXPECT_EQ(beyond, clipped);
 }
 
+// Target-KL stops a policy once its epoch-mean approx-KL passes 1.5 x ppo.target_kl. With one
+// minibatch an epoch is one step, and the first two epochs' KLs e1, e2 are measured with the
+// limit off (1 epoch: e1; 2 epochs: the mean of e1 and e2). A target of max(e1, e2) / 1.2 (1.5 x
+// target = 1.25 max) lets all 3 epochs run; one of max / 1.6 (1.5 x target = 0.94 max) stops the
+// flight policy before its third epoch.
+TEST(PpoUpdate, TargetKlStopsAPolicyPastOnePointFiveTimesTheTarget) {
+  auto flight_epochs = [](double target_kl, int epochs, double* approx_kl) {
+    config::RunConfig cfg = SmallConfig("ppo { minibatches: 1 }");
+    cfg.mutable_ppo()->set_epochs(epochs);
+    cfg.mutable_ppo()->set_target_kl(target_kl);
+    const Trajectory t = UavZeroBatch(cfg);
+    PpoAgent agent = MakeAgent(cfg);
+    PpoStats stats;
+    agent.BeginUpdate({&t}, &stats);
+    agent.EstimateValues();
+    agent.ComputeAdvantages(&stats);
+    agent.Epochs(&stats);
+    if (approx_kl) *approx_kl = stats.approx_kl_flight;
+    return stats.flight_epochs;
+  };
+  double e1 = 0, mean_kl = 0;
+  ASSERT_EQ(flight_epochs(0, 1, &e1), 1.0);
+  ASSERT_EQ(flight_epochs(0, 2, &mean_kl), 2.0);
+  const double e2 = 2 * mean_kl - e1, most = std::max(e1, e2);
+  ASSERT_GT(e1, 0);
+  ASSERT_GT(e2, 0);
+  EXPECT_EQ(flight_epochs(most / 1.2, 3, nullptr), 3.0);
+  EXPECT_LT(flight_epochs(most / 1.6, 3, nullptr), 3.0);
+}
+
+// The allocation policy's entropy bonus c H (Dirichlet entropy) widens it: with c = 1000 it
+// outweighs the surrogate, and the mean entropy over the batch's observations rises.
+TEST(PpoUpdate, AllocationEntropyBonusRaisesTheDirichletEntropy) {
+  const config::RunConfig cfg =
+      SmallConfig("ppo { entropy_coef_alloc: 1000 entropy_coef_flight: 0 target_kl: 0 }");
+  const Trajectory t = UavZeroBatch(cfg);
+  PpoAgent agent = MakeAgent(cfg);
+  PpoStats stats;
+  agent.BeginUpdate({&t}, &stats);
+  auto mean_entropy = [&] {
+    const Eigen::MatrixXf z = agent.actor().alloc().Forward(agent.obs_normalized());
+    Eigen::RowVectorXf h;
+    nn::Dirichlet<float>::Entropy(z, &h);
+    return h.cast<double>().mean();
+  };
+  const double before = mean_entropy();
+  agent.EstimateValues();
+  agent.ComputeAdvantages(&stats);
+  agent.Epochs(&stats);
+  EXPECT_GT(mean_entropy(), before + 1e-3);
+}
+
+// Return scaling (ppo.scale_returns) restarts the running return R <- gamma R + r after each
+// episode's last slot. Every reward 1 and gamma 0.5: each episode's R runs 1, 1.5, 1.75, 1.875,
+// 1.9375, 1.96875 (mean 1.671875, population variance 0.114501953125), in every update alike, so
+// both updates scale a reward of 1 to 1 / sqrt(0.114501953125 + 1e-8) = 2.95524529. R carried over
+// into the next update's episodes would change the variance there (to 0.0833: 3.4638).
+TEST(PpoUpdate, ReturnScalingRestartsTheReturnAtEachEpisodeEnd) {
+  const config::RunConfig cfg = SmallConfig("ppo { gamma: 0.5 scale_returns: true }");
+  const Trajectory t = UavZeroBatch(cfg);
+  PpoAgent agent = MakeAgent(cfg);
+  for (int update = 0; update < 2; ++update) {
+    PpoStats stats;
+    agent.BeginUpdate({&t}, &stats);
+    agent.reward().setConstant(1.0f);
+    agent.ScaleRewards();
+    for (int i = 0; i < agent.columns(); ++i) {
+      EXPECT_NEAR(agent.reward()[i], 2.9552452888056964, 1e-5) << "update " << update << " " << i;
+    }
+  }
+}
+
+// The discriminator's loss is BCE + c P with P = mean_i (||dD_logit/dx (x_i)|| - 1)^2 on the
+// interpolates, c = gail.gradient_penalty. A hand-made discriminator isolates the c P term: all
+// inputs are 0 and the biases 0, so every logit is 0, D = 1/2, and the BCE gradients of the
+// expert and agent halves cancel exactly. Its one hidden layer (2 tanh units) has W1 = [e0; e1]
+// and the head w2 = (3, 4): at x = 0, h = 0, so the input gradient is g = W1^T w2 = (3, 4, 0, ..)
+// with ||g|| = 5, and dP/dg = 2 (5 - 1) g / 5 = 1.6 g. With c = 10:
+//   dL/dw2_j = c s_j (W1 dP/dg)_j = (48, 64); dL/dW1_jk = c (dP/dg)_k w2_j =
+//   [[144, 192], [192, 256]] in the first two input columns; every other gradient is 0 (the
+//   tanh slope is flat at h = 0, so neither the biases nor the other inputs feel P).
+// Adam's first step moves a parameter by -lr g / (|g| + eps); lr 0.1 and eps 16 keep the size of
+// g in the step, so half the weight (c = 5) or twice it would give other values.
+TEST(GailDiscriminatorPenalty, OneStepMovesTheWeightsByTheHandComputedPenaltyGradient) {
+  config::RunConfig cfg = SmallConfig(
+      "network { hidden: 2 layers: 1 learning_rate: 0.1 adam_epsilon: 16 max_grad_norm: 1e6 } "
+      "ppo { minibatches: 1 } gail { epochs: 1 gradient_penalty: 10 mask_unused_alloc: false }");
+  const int obs_dim = 3, alloc_dim = 2, n = 8;  // 2n = 16 pairs: the BCE halves cancel exactly
+  Rng init(1), rng(2);
+  GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
+  nn::Mlp<float>& mlp = *disc.Network().mlp;
+  ASSERT_EQ(mlp.num_layers(), 2);
+  ASSERT_EQ(mlp.weight(0).rows(), 2);
+  ASSERT_EQ(mlp.weight(0).cols(), obs_dim + kFlightDim + alloc_dim);
+  for (float& w : mlp.params()) w = 0.0f;
+  mlp.weight(0)(0, 0) = 1.0f;
+  mlp.weight(0)(1, 1) = 1.0f;
+  mlp.weight(1)(0, 0) = 3.0f;
+  mlp.weight(1)(0, 1) = 4.0f;
+
+  ExpertBuffer expert(obs_dim, alloc_dim, n);
+  ExpertSamples s;
+  s.obs_dim = obs_dim;
+  s.alloc_dim = alloc_dim;
+  s.count = n;
+  s.obs.assign(n * obs_dim, 0.0f);
+  s.flight.assign(n * kFlightDim, 0.0f);
+  s.alloc.assign(n * alloc_dim, 0.0f);
+  ASSERT_EQ(expert.Add(s), 0);
+  const Eigen::MatrixXf obs = Eigen::MatrixXf::Zero(obs_dim, n);
+  const Eigen::MatrixXf flight = Eigen::MatrixXf::Zero(kFlightDim, n);
+  const Eigen::MatrixXf alloc = Eigen::MatrixXf::Zero(alloc_dim, n);
+  const nn::RunningMeanStd norm(obs_dim);  // empty: mean 0, variance 1
+  const DiscriminatorFigures f = disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+  ASSERT_EQ(f.steps_skipped, 0);
+  EXPECT_NEAR(f.expert_d, 0.5, 1e-7);
+  EXPECT_NEAR(f.agent_d, 0.5, 1e-7);
+
+  auto stepped = [](double w, double g) { return w - 0.1 * g / (std::abs(g) + 16.0); };
+  const double tol = 1e-6;
+  EXPECT_NEAR(mlp.weight(1)(0, 0), stepped(3, 48), tol);   // 2.925
+  EXPECT_NEAR(mlp.weight(1)(0, 1), stepped(4, 64), tol);   // 3.92
+  EXPECT_NEAR(mlp.weight(0)(0, 0), stepped(1, 144), tol);  // 0.91
+  EXPECT_NEAR(mlp.weight(0)(0, 1), stepped(0, 192), tol);
+  EXPECT_NEAR(mlp.weight(0)(1, 0), stepped(0, 192), tol);
+  EXPECT_NEAR(mlp.weight(0)(1, 1), stepped(1, 256), tol);
+  // No gradient, no step: the other input columns and every bias stay 0.
+  for (int j = 0; j < 2; ++j) {
+    for (int k = 2; k < mlp.weight(0).cols(); ++k) EXPECT_EQ(mlp.weight(0)(j, k), 0.0f);
+    EXPECT_EQ(mlp.bias(0)(j), 0.0f);
+  }
+  EXPECT_EQ(mlp.bias(1)(0), 0.0f);
+}
+
 // MAPPO's joint observation normaliser counts every joint column once: the first batch seeds it,
 // later ones are added after their epochs. SmallConfig: 1 world x 2 replicas x 6 slots = 12
 // columns an update, so 24 after two.
@@ -219,6 +357,40 @@ TEST(MaddpgUpdate, EachCriticLearnsFromItsOwnUavsReward) {
     EXPECT_EQ(Params(a, 0, name), Params(b, 0, name)) << name;
   }
   EXPECT_NE(Params(a, 1, "critic"), Params(b, 1, "critic"));
+}
+
+// MAPPO's central critic has one head per UAV, and agent u's advantages use head u: changing
+// head 0's weights (its row of the last layer) before the round changes agent 0's update and
+// leaves agent 1's bit for bit as it was.
+TEST(MappoUpdate, EachAgentsAdvantagesUseItsOwnCriticHead) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig(), "mappo");
+  LearnerCore plain(cfg), shifted(cfg);
+  checkpoint::Checkpoint c = plain.ToCheckpoint();
+  checkpoint::Network* critic = nullptr;
+  for (auto& n : *c.mutable_algorithm_state()->mutable_networks()) {
+    if (n.name() == "central_critic") critic = &n;
+  }
+  ASSERT_NE(critic, nullptr);
+  const sim::SimParams p = config::ToSimParams(cfg);
+  nn::Mlp<float> mlp(LayerSizes(p.num_uavs * p.ObsDim(), cfg.mappo().critic_hidden(),
+                                cfg.network().layers(), p.num_uavs));
+  ASSERT_EQ(static_cast<std::size_t>(critic->params_size()), mlp.num_params());
+  std::copy(critic->params().begin(), critic->params().end(), mlp.params().begin());
+  const int head = mlp.num_layers() - 1;
+  for (int j = 0; j < mlp.weight(head).cols(); ++j) mlp.weight(head)(0, j) += 0.5f;
+  for (int i = 0; i < critic->params_size(); ++i) critic->set_params(i, mlp.params()[i]);
+  shifted.Restore(c);
+  for (const Trajectory& t : Rollout(plain, 0)) {
+    plain.AddTrajectory(t);
+    shifted.AddTrajectory(t);
+  }
+  ASSERT_FALSE(plain.UpdateReady().empty());
+  ASSERT_FALSE(shifted.UpdateReady().empty());
+  const checkpoint::Checkpoint a = plain.ToCheckpoint(), b = shifted.ToCheckpoint();
+  EXPECT_NE(Params(a, 0, "flight"), Params(b, 0, "flight"));
+  for (const char* name : {"flight", "alloc"}) {
+    EXPECT_EQ(Params(a, 1, name), Params(b, 1, name)) << name;
+  }
 }
 
 // episodes/s counts the episodes of this process only: a learner resumed at 2 episodes that
