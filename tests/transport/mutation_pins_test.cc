@@ -1,11 +1,14 @@
 // Inbound rules at their edges: a constant observation feature (variance exactly 0) is a valid
-// weight normaliser, and a trajectory's fallback count cannot exceed its steps.
+// weight normaliser, a trajectory's fallback count cannot exceed its steps, its episode returns
+// are summed per replica from the slot-major rewards, and a run name is 1 to 64 characters.
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <string>
 
 #include "test_util.h"
 #include "transport/convert.h"
+#include "transport/qos.h"
 #include "transport/validate.h"
 
 namespace uavmec::transport {
@@ -54,6 +57,39 @@ TEST(TrajectoryEdges, AllocationsMustSumToOneWithin1e3) {
       EXPECT_NE(c.message().find("a2"), std::string::npos) << c.message();
     }
   }
+}
+
+// The learner recomputes each episode's extrinsic return from the rewards, which are slot-major
+// (slot t of replica r at t x replicas + r). Rewards 10 t + r over 4 slots and 3 replicas:
+// replica r's return is 10 (0 + 1 + 2 + 3) + 4 r = 60, 64, 68.
+TEST(TrajectoryEdges, EpisodeReturnsSumEachReplicasOwnSlots) {
+  const RunDims dims = SmallDims();
+  ASSERT_EQ(dims.slots, 4u);
+  ASSERT_EQ(dims.replicas, 3u);
+  TrajectoryData data(dims);
+  for (uint32_t t = 0; t < dims.slots; ++t) {
+    for (uint32_t r = 0; r < dims.replicas; ++r) {
+      data.reward[t * dims.replicas + r] = static_cast<float>(10 * t + r);
+    }
+  }
+  const rl::Trajectory got = ToTrajectory(data.sample, static_cast<int>(dims.slots));
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_EQ(got.episode[r * rl::kNumEpisodeFields + rl::kExtrinsicReturn], 60.0f + 4 * r) << r;
+  }
+}
+
+// A run name is the DDS partition: 1 to 64 letters, digits, '_', '-' or '.'. 64 characters are
+// a name, 65 and the empty string are not, nor a name with a space or a '/' in it.
+TEST(RunNames, OneToSixtyFourCharactersOfTheAllowedSet) {
+  EXPECT_TRUE(IsValidPartitionName(std::string(64, 'a')));
+  EXPECT_TRUE(IsValidPartitionName("a"));
+  EXPECT_TRUE(IsValidPartitionName("Run_1-b.2"));
+  EXPECT_FALSE(IsValidPartitionName(std::string(65, 'a')));
+  EXPECT_FALSE(IsValidPartitionName(""));
+  EXPECT_FALSE(IsValidPartitionName("a b"));
+  EXPECT_FALSE(IsValidPartitionName("a/b"));
+  EXPECT_NO_THROW(PartitionQos(std::string(64, 'z')));
+  EXPECT_THROW(PartitionQos(std::string(65, 'z')), std::invalid_argument);
 }
 
 }  // namespace
