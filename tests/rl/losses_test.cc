@@ -211,6 +211,26 @@ TEST(Gae, DoesNotBootstrapAcrossADone) {
   EXPECT_NEAR(adv[0], 2.12, 1e-12);
 }
 
+// The discriminator's figures at logits worked out by hand: expert logits 0 and ln 3 (D = 1/2,
+// 3/4), agent logits -ln 3 and 0 (D = 1/4, 1/2). Mean D per side: 5/8 and 3/8 (each over its
+// own count); loss -(1/4)(ln 1/2 + ln 3/4 + ln 3/4 + ln 1/2) = ln(8/3) / 2; accuracy: ln 3 > 0
+// and -ln 3 < 0 are right, the two zeros are not: 2 of 4.
+TEST(DiscriminatorLoss, FiguresAtKnownLogitsByHand) {
+  RowD expert(2), agent(2), de, da;
+  expert << 0.0, std::log(3.0);
+  agent << -std::log(3.0), 0.0;
+  const DiscriminatorStats st = DiscriminatorLoss<double>(expert, agent, &de, &da);
+  EXPECT_NEAR(st.expert_d, 0.625, 1e-12);
+  EXPECT_NEAR(st.agent_d, 0.375, 1e-12);
+  EXPECT_NEAR(st.loss, std::log(8.0 / 3.0) / 2, 1e-12);
+  EXPECT_DOUBLE_EQ(st.accuracy, 0.5);
+  // dL/dl = (D - 1) / 4 for an expert logit, D / 4 for an agent logit.
+  EXPECT_NEAR(de[0], -0.125, 1e-12);
+  EXPECT_NEAR(de[1], -0.0625, 1e-12);
+  EXPECT_NEAR(da[0], 0.0625, 1e-12);
+  EXPECT_NEAR(da[1], 0.125, 1e-12);
+}
+
 TEST(IntrinsicReward, BothFormsAtKnownLogits) {
   const auto log_d = config::REWARD_LOG_D, neg = config::REWARD_NEG_LOG_ONE_MINUS_D;
   EXPECT_NEAR(IntrinsicReward(0.0, log_d, -10), std::log(0.5), 1e-12);  // D = 1/2
