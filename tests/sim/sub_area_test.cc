@@ -73,6 +73,32 @@ TEST_F(OneUavTest, FewerCoveredThanSConnectsOnlyTheCovered) {
   EXPECT_EQ(sub_->stats(0).violations, 0);
 }
 
+// The S nearest covered SDs are connected however few SDs the observation shows: with K = 1 < S =
+// 3, three SDs at 10, 20 and 30 m are all connected and served (the first shown and flagged, the
+// other two only in the slot's record), with f = f_max / 3 each under the hand channel.
+TEST_F(OneUavTest, FewerObservedThanSStillConnectsTheSNearest) {
+  SimParams p = OneUav();
+  testing::SetHandChannel(&p);
+  testing::SetFixedTasks(&p);
+  p.observed_sds = 1;
+  p.max_served = 3;
+  Build(p, {{530, 500}, {510, 500}, {520, 500}, {700, 500}});
+  const double pos[2] = {500, 500};
+  sub_->Observe(pos, obs_.data());
+  ASSERT_EQ(params_.ObsDim(), 3 + 7 + 0);
+  EXPECT_FLOAT_EQ(obs_[3 + 5], 1.0f);  // the one shown (10 m) is flagged connected
+  const std::vector<float> thirds = {1.0f / 3, 1.0f / 3, 1.0f / 3, 0.0f};
+  sub_->Step(kHover, thirds.data());
+  const SlotRecord& rec = sub_->record(0);
+  ASSERT_EQ(rec.num_connected, 3);
+  EXPECT_EQ(rec.connected[0].sd, 1);
+  EXPECT_EQ(rec.connected[1].sd, 2);
+  EXPECT_EQ(rec.connected[2].sd, 0);
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(rec.connected[k].served) << k;
+  EXPECT_EQ(sub_->stats(0).offloads, 3);
+  EXPECT_DOUBLE_EQ(rec.terms[kNum], 1.0);
+}
+
 TEST_F(OneUavTest, ServedAndMissedDeadlines) {
   Build(OneUav(), {{510, 500}, {520, 500}});
   std::vector<float> a2 = AllTo(params_, 0);
