@@ -131,6 +131,31 @@ TEST(PositionExchange, ASilentPeerFallsBackToItsCentreThenItsLastPosition) {
   for (int r = 0; r < kReplicas; ++r) EXPECT_EQ(X(all, 2, r), 200.0 + 10.0 * r + 1);
 }
 
+// A new episode starts every UAV afresh at its sub-area's centre: a peer silent at slot 0 of the
+// next episode stands in at its centre, not where it was at the end of the previous one.
+TEST(PositionExchange, ASilentPeerAtTheNextEpisodesFirstSlotIsAtItsCentre) {
+  World w;
+  for (auto& e : w.ex) e->BeginEpisode(0);
+  for (std::uint32_t slot = 0; slot < 2; ++slot) {
+    for (int u = 0; u < 4; ++u) w.ex[u]->Publish(slot, Own(u, slot));
+    auto all = w.AllPositions();
+    ASSERT_TRUE(w.ex[0]->Gather(slot, all.data()));
+    ASSERT_EQ(X(all, 2, 0), 200.0 + slot);  // uav 2 heard at slots 0 and 1
+  }
+  for (auto& e : w.ex) e->EndEpisode();
+  for (auto& e : w.ex) e->BeginEpisode(2);
+  w.bus.mute[2] = true;
+  for (int u = 0; u < 4; ++u) w.ex[u]->Publish(0, Own(u, 0));
+  auto all = w.AllPositions();
+  EXPECT_FALSE(w.ex[0]->Gather(0, all.data()));
+  EXPECT_EQ(w.ex[0]->timeouts(), 1);
+  const sim::Point centre = sim::SubAreaBounds(w.params, 2).Centre();
+  for (int r = 0; r < kReplicas; ++r) {
+    EXPECT_EQ(X(all, 2, r), centre[0]) << r;
+    EXPECT_EQ(Y(all, 2, r), centre[1]) << r;
+  }
+}
+
 TEST(PositionExchange, APeerAheadOfThisSlotEndsTheWaitAtOnceAndLateStatesAreIgnored) {
   World w;
   for (auto& e : w.ex) e->BeginEpisode(0);
