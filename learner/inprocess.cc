@@ -1,5 +1,7 @@
 #include "learner/inprocess.h"
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -7,6 +9,7 @@
 #include <thread>
 
 #include "config/config.h"
+#include "process/process.h"
 #include "rl/checkpoint_io.h"
 #include "rl/metrics.h"
 #include "rl/rollout.h"
@@ -108,6 +111,14 @@ int RunInProcess(const LearnerOptions& o) {
   play(next_batch++, &played);
   add(&played);
   while (core.episodes() < total) {
+    // SIGINT / SIGTERM end the run between rounds with the checkpoint of the last update, as the
+    // DDS learner does; --resume continues from it.
+    if (process::StopRequested()) {
+      rl::WriteCheckpointFile(ckpt_path, core.ToCheckpoint());
+      spdlog::info("stopped by signal at {} episodes, version {}; checkpoint {} written",
+                   core.episodes(), core.min_version(), ckpt_path);
+      return process::kExitOk;
+    }
     // The rollout thread's failure is carried to this thread, and the thread is joined on every
     // path out of the update, so an exception ends the run with an error, not std::terminate.
     std::exception_ptr rollout_error;

@@ -13,6 +13,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <thread>
 
 #include "config/config.h"
 #include "fixture.h"
@@ -195,6 +196,46 @@ TEST_F(Integration, PipelinedSyncRunEqualsTheInProcessDriver) {
   const std::string dds = WeightsHash(dir_ + "/dds/latest.ckpt");
   EXPECT_EQ(WeightsHash(dir_ + "/inprocess/latest.ckpt"), dds);
   EXPECT_NE(WeightsHash(dir_ + "/strict/latest.ckpt"), dds);
+}
+
+// SIGTERM (reproduce.sh stopping a cell; Ctrl-C sends SIGINT, the same flag) ends an in-process
+// run between rounds with the checkpoint of its last update and exit 0; resumed to a budget, the
+// run ends with the weights of one that was never stopped.
+TEST_F(Integration, InProcessRunStoppedBySigtermResumesToTheUninterruptedWeights) {
+  const std::string cfg = Config("episodes: 1000000 seed: 5");
+  const std::string stopped = dir_ + "/stopped";
+  Process run({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", cfg, "--algo", "ppo",
+               "--out", stopped},
+              dir_ + "/stopped.log");
+  auto rows = [&] {
+    std::ifstream in(stopped + "/metrics.csv");
+    int n = 0;
+    for (std::string line; std::getline(in, line);) ++n;
+    return n - 1;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (rows() < 3 && run.running() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+    run.Wait(0ms);
+  }
+  ASSERT_GE(rows(), 3) << run.Log();
+  run.Signal(SIGTERM);
+  ExpectExit(run, 0, 10s, "in-process learner after SIGTERM");
+  EXPECT_NE(run.Log().find("stopped by signal"), std::string::npos) << run.Log();
+  const std::int64_t at = rl::ReadCheckpointFile(stopped + "/latest.ckpt").counters().episodes();
+  EXPECT_GE(at, 3 * 4);  // three rounds of 4 replicas at least
+  EXPECT_LT(at, 1000000);
+
+  const std::string budget = std::to_string(at + 8);
+  Process resumed({Bin("uavmec_learner"), "--inprocess", "--quiet", "--resume", stopped,
+                   "--episodes", budget, "--out", stopped},
+                  dir_ + "/resumed.log");
+  ExpectExit(resumed, 0, 60s, "resumed in-process learner");
+  Process straight({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", cfg, "--algo",
+                    "ppo", "--episodes", budget, "--out", dir_ + "/straight"},
+                   dir_ + "/straight.log");
+  ExpectExit(straight, 0, 60s, "uninterrupted in-process learner");
+  EXPECT_EQ(WeightsHash(stopped + "/latest.ckpt"), WeightsHash(dir_ + "/straight/latest.ckpt"));
 }
 
 // (e) A worker whose config differs from the learner's refuses to start, naming the difference.
