@@ -438,5 +438,35 @@ TEST(SyncBatches, OneBatchAheadIsFutureAtLagZeroAndTakenAtLagOne) {
   }
 }
 
+// ppo.max_policy_lag L is the oldest data an update takes: at version 1 a trajectory played with
+// version 0 (lag 1) is taken with L = 1 and stale with L = 0 (async, so no batch rule applies).
+TEST(AsyncTrajectories, ALagOfExactlyMaxPolicyLagIsTaken) {
+  for (const int max_lag : {1, 0}) {
+    LearnerCore core(WithAlgorithm(
+        SmallConfig("run { sync: false } ppo { max_policy_lag: " + std::to_string(max_lag) + " }"),
+        "ppo"));
+    const std::vector<Trajectory> old = Rollout(core, 0);  // version 0
+    ASSERT_FALSE(testing::Round(core, 0).empty());
+    ASSERT_EQ(core.version(0), 1);
+    EXPECT_EQ(core.AddTrajectory(old[0]), max_lag == 1 ? "" : "stale") << "L = " << max_lag;
+  }
+}
+
+// An update's episode figures are per world episode: the N UAVs' figures of one episode add up,
+// then average over the round's episodes. Offloads 10 u + r for UAV u and replica r (4 UAVs x 2
+// replicas): 124 in all over 2 world episodes, a mean of 62.
+TEST(RoundFigures, EpisodeMeansAreSumsOverUavsPerWorldEpisode) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
+  std::vector<Trajectory> batch = Rollout(core, 0);
+  ASSERT_EQ(batch.size(), 4u);
+  for (int u = 0; u < 4; ++u) {
+    ASSERT_EQ(batch[u].replicas, 2);
+    for (int r = 0; r < 2; ++r) batch[u].episode[r * kNumEpisodeFields + kOffloads] = 10 * u + r;
+  }
+  for (Trajectory& t : batch) ASSERT_EQ(core.AddTrajectory(std::move(t)), "");
+  ASSERT_FALSE(core.UpdateReady().empty());
+  EXPECT_DOUBLE_EQ(core.last_episode_means()[kOffloads], 62.0);
+}
+
 }  // namespace
 }  // namespace uavmec::rl
