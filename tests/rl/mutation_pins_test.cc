@@ -1,7 +1,9 @@
 // Update rules of the learners pinned by hand values or by what an update must not depend on:
-// the flight log-std's entropy bonus and floor, advantage normalisation per minibatch, the
-// discriminator's clipped flight input, MAPPO's joint normaliser count, DDPG's terminal targets,
-// MADDPG's per-agent rewards, episodes/s after a resume, and the Expert's sample count.
+// the flight log-std's entropy bonus and floor, advantage normalisation per minibatch, target-KL's
+// 1.5 factor, the allocation entropy bonus, return scaling's restart at each episode end, the
+// discriminator's clipped flight input and gradient-penalty weight, MAPPO's joint normaliser count
+// and per-UAV critic heads, DDPG's terminal targets, MADDPG's per-agent rewards, episodes/s after
+// a resume, the Expert's sample count, the policy-lag bound and the round's episode figures.
 #include <gtest/gtest.h>
 
 #include <algorithm>
