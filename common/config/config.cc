@@ -195,8 +195,9 @@ void ValidateConfig(const RunConfig& c) {
     throw ConfigError(Fail("run.groups", "must be <= 64", c.run().groups()));
   }
   // A plan beyond the episode's end is clipped to it anyway: a larger value is a typo, and each
-  // slot of horizon costs the Expert a pass over every pair of waypoints in reach.
-  if (c.expert().lookahead_slots() > s.slots()) {
+  // slot of horizon costs the Expert a pass over every pair of waypoints in reach. Only the
+  // lookahead route reads it, so the default horizon does not refuse a short episode (slots: 1).
+  if (c.expert().route() == Expert::ROUTE_LOOKAHEAD && c.expert().lookahead_slots() > s.slots()) {
     throw ConfigError(Fail("expert.lookahead_slots", "must not exceed scenario.slots",
                            c.expert().lookahead_slots()));
   }

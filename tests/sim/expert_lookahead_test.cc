@@ -240,14 +240,17 @@ TEST(ExpertLookahead, ConfigSelectsItAndRefusesBadHorizonsByName) {
   EXPECT_EQ(config::ToSimParams(config::DefaultConfig()).expert_lookahead_slots, 2);
   EXPECT_NE(error_of("expert { lookahead_slots: 0 }").find("expert.lookahead_slots must be > 0"),
             std::string::npos);
-  EXPECT_NE(error_of("expert { lookahead_slots: 31 }")
+  EXPECT_NE(error_of("expert { route: ROUTE_LOOKAHEAD lookahead_slots: 31 }")
                 .find("expert.lookahead_slots must not exceed scenario.slots (got 31)"),
             std::string::npos);
-  EXPECT_EQ(error_of("expert { lookahead_slots: 30 }"), "");
-  EXPECT_EQ(error_of("scenario { slots: 5 } expert { lookahead_slots: 5 }"), "");
-  EXPECT_NE(error_of("scenario { slots: 5 } expert { lookahead_slots: 6 }")
+  EXPECT_EQ(error_of("expert { route: ROUTE_LOOKAHEAD lookahead_slots: 30 }"), "");
+  EXPECT_EQ(error_of("scenario { slots: 5 } expert { route: ROUTE_LOOKAHEAD lookahead_slots: 5 }"),
+            "");
+  EXPECT_NE(error_of("scenario { slots: 5 } expert { route: ROUTE_LOOKAHEAD lookahead_slots: 6 }")
                 .find("expert.lookahead_slots"),
             std::string::npos);
+  // The greedy route never reads the horizon: its default does not refuse a one-slot episode.
+  EXPECT_EQ(error_of("scenario { slots: 1 }"), "");
   EXPECT_NE(error_of("expert { route: ROUTE_SIDEWAYS }").find("ROUTE_SIDEWAYS"), std::string::npos);
 }
 
