@@ -212,9 +212,12 @@ TEST(PositionExchange, AWaitingGatherSendsItsStateAgain) {
   auto& link = *w.links[0];
   const int before = link.sent;
   EXPECT_FALSE(w.ex[0]->Gather(0, all.data()));
-  // 20 ms of waiting at a 100 ms republish period: no second send yet; a longer timeout sends.
+  // 20 ms of waiting at a 100 ms republish period: no second send yet (past the deadline the
+  // wait ends before any resend, however late the thread wakes); a longer timeout sends. One
+  // second for two resends leaves a loaded machine 800 ms of slack (250 ms, which needs both
+  // resends on time, failed under load).
   EXPECT_EQ(link.sent, before);
-  PositionExchange slow(w.params, 0, kReplicas, 250'000'000, &link, nullptr);
+  PositionExchange slow(w.params, 0, kReplicas, 1'000'000'000, &link, nullptr);
   slow.BeginEpisode(0);
   slow.Publish(0, Own(0, 0));
   const int before_slow = link.sent;
