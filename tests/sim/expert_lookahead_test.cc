@@ -190,35 +190,31 @@ TEST(ExpertLookahead, FliesBetweenWaypointsWithinTheEncodingOverWholeEpisodes) {
   for (int u = 0; u < p.num_uavs; ++u) experts.emplace_back(p, world.sub(u));
   world.Reset(3, 0);
   int flights = 0, hovers = 0, moves = 0;
-  while (!world.Done()) {
-    world.Observe();
-    for (int u = 0; u < p.num_uavs; ++u) {
-      experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
-    }
-    world.Step();
-    for (int u = 0; u < p.num_uavs; ++u) {
-      const SubAreaBatch& sub = world.sub(u);
-      for (int r = 0; r < replicas; ++r) {
-        const float* a = world.a1(u) + 2 * r;
-        EXPECT_GE(a[0], -1.0f);
-        EXPECT_LE(a[0], 1.0f);
-        EXPECT_GE(a[1], -1.0f);
-        EXPECT_LE(a[1], 1.0f);
-        const SlotRecord& rec = sub.record(r);
-        EXPECT_LE(rec.distance, p.max_flight_m + 1e-6);
-        double nearest = INFINITY;
-        for (int i = 0; i < sub.num_sds(); ++i) {
-          const Point& q = sub.sd_position(i);
-          nearest = std::min(nearest, std::hypot(q[0] - rec.next_pos[0], q[1] - rec.next_pos[1]));
+  PlayEpisodes(
+      world,
+      [&](int u, int) { experts[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u)); },
+      [&](int u, int) {
+        const SubAreaBatch& sub = world.sub(u);
+        for (int r = 0; r < replicas; ++r) {
+          const float* a = world.a1(u) + 2 * r;
+          EXPECT_GE(a[0], -1.0f);
+          EXPECT_LE(a[0], 1.0f);
+          EXPECT_GE(a[1], -1.0f);
+          EXPECT_LE(a[1], 1.0f);
+          const SlotRecord& rec = sub.record(r);
+          EXPECT_LE(rec.distance, p.max_flight_m + 1e-6);
+          double nearest = INFINITY;
+          for (int i = 0; i < sub.num_sds(); ++i) {
+            const Point& q = sub.sd_position(i);
+            nearest = std::min(nearest, std::hypot(q[0] - rec.next_pos[0], q[1] - rec.next_pos[1]));
+          }
+          const bool stayed = rec.distance == 0;
+          EXPECT_TRUE(stayed || nearest < 1e-3) << "uav " << u << " replica " << r;
+          hovers += stayed;
+          moves += !stayed;
+          ++flights;
         }
-        const bool stayed = rec.distance == 0;
-        EXPECT_TRUE(stayed || nearest < 1e-3) << "uav " << u << " replica " << r;
-        hovers += stayed;
-        moves += !stayed;
-        ++flights;
-      }
-    }
-  }
+      });
   EXPECT_EQ(flights, 30 * p.num_uavs * replicas);
   EXPECT_GT(moves, 0);
   EXPECT_EQ(ActionDigest(p), ActionDigest(p));
