@@ -192,12 +192,12 @@ cells=()
 # Seed-major: after the first round every method has a cell and a measured pace, so partial results
 # cover every method and the ETA is right early. Within a seed the dearest method goes first, so
 # the job does not end on one long cell while the other cores idle.
-by_cost=$(for m in "${learned[@]}"; do
-  awk -v m="$m" -v priors="$prior_rates" 'BEGIN {
-    n = split(priors, p, " "); v = 0
-    for (i = 1; i < n; i += 2) { if (p[i] == m) v = p[i + 1]; if (p[i] == "other" && !v) o = p[i + 1] }
-    printf "%s %s\n", (v ? v : o), m }'
-done | sort -k1,1gr -s | cut -d' ' -f2)
+by_cost=$(awk -v methods="${learned[*]}" -v priors="$prior_rates" 'BEGIN {
+    n = split(priors, p, " ")
+    for (i = 1; i < n; i += 2) prior[p[i]] = p[i + 1]
+    k = split(methods, m, " ")
+    for (i = 1; i <= k; i++) printf "%s %s\n", (m[i] in prior ? prior[m[i]] : prior["other"]), m[i]
+  }' | sort -k1,1gr -s | cut -d' ' -f2)
 for ((s = 1; s <= seeds; s++)); do
   for m in $by_cost; do
     dir=$out/cells/${m}_s$s
@@ -241,14 +241,14 @@ eta() {  # eta: seconds until every cell is trained, from the episodes left and 
     }'
 }
 
-train_cell() {  # train_cell M S: trains one cell to the budget and evaluates it (a background job)
-  local m=$1 s=$2 dir=$out/cells/${1}_s$2 have learner logfile rc
+# train_cell M S HAVE: trains one cell, whose checkpoint holds HAVE episodes (0 with --dds), to the
+# budget and evaluates it (a background job).
+train_cell() {
+  local m=$1 s=$2 have=$3 dir=$out/cells/${1}_s$2 learner logfile rc
   mkdir -p "$dir"
-  have=$(ckpt_episodes "$dir")
   if [ $dds = 1 ]; then
     # The launcher starts a fresh run; a partial DDS cell starts again.
     rm -rf "$dir" && mkdir -p "$dir"
-    have=0
     "$here/deploy/run_local.sh" --algo "$m" --seed "$s" --episodes "$episodes" --config "$config" \
       --out "$dir" > "$dir/run_local.log" 2>&1 &
     logfile=$dir/run_local.log
@@ -289,6 +289,7 @@ train_cell() {  # train_cell M S: trains one cell to the budget and evaluates it
   evaluate "$dir"
 }
 
+per_episode() { awk -v t="$1" -v e="$2" 'BEGIN {print t / e}'; }  # per_episode SECONDS EPISODES
 n_cells=${#cells[@]} done_cells=0 next=0
 declare -A cell_start=() cell_first=()
 progress() {  # one line: cells done, each running cell's episodes, elapsed, ETA
@@ -300,7 +301,7 @@ progress() {  # one line: cells done, each running cell's episodes, elapsed, ETA
     # The cell's own pace once it has gone far enough to measure; before that, the method's.
     local spent=$(( $(date +%s) - ${cell_start[$pid]} )) first=${cell_first[$pid]}
     if [ $((now_e - first)) -gt $((episodes / 20)) ] && [ "$spent" -gt 0 ]; then
-      rate[$m]=$(awk -v t="$spent" -v e="$((now_e - first))" 'BEGIN {print t / e}')
+      rate[$m]=$(per_episode "$spent" "$((now_e - first))")
     fi
     [ "$now_e" -lt "$first" ] && now_e=$first
     todo[$m,$s]=$((episodes - now_e))
@@ -323,7 +324,7 @@ while [ "$next" -lt "$n_cells" ] || [ ${#running[@]} -gt 0 ]; do
     [ $is_tty = 0 ] && echo "[$done_cells/$n_cells cells] $m seed $s: training ($episodes episodes)"
     first=0
     [ $dds = 1 ] || first=$(ckpt_episodes "$dir")
-    train_cell "$m" "$s" &
+    train_cell "$m" "$s" "$first" &
     running[$!]="$m $s"
     cell_start[$!]=$(date +%s)
     cell_first[$!]=$first
@@ -347,7 +348,7 @@ while [ "$next" -lt "$n_cells" ] || [ ${#running[@]} -gt 0 ]; do
     dir=$out/cells/${m}_s$s
     trained=$(( $(cat "$dir/trained") - ${cell_first[$pid]} ))
     spent=$(( $(date +%s) - ${cell_start[$pid]} ))
-    [ "$trained" -gt 0 ] && [ "$spent" -gt 0 ] && rate[$m]=$(awk -v t="$spent" -v e="$trained" 'BEGIN {print t / e}')
+    [ "$trained" -gt 0 ] && [ "$spent" -gt 0 ] && rate[$m]=$(per_episode "$spent" "$trained")
     todo[$m,$s]=0
     done_cells=$((done_cells + 1))
     [ $is_tty = 0 ] && echo "[$done_cells/$n_cells cells] $m seed $s: trained and evaluated"

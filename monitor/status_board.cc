@@ -69,8 +69,7 @@ void StatusBoard::OnWorker(const uavmec_WorkerStatus& s, double now_s) {
 
 void StatusBoard::OnLost(const std::string& process_id) {
   const auto it = seen_.find(process_id);
-  if (it == seen_.end() || it->second.lost) return;
-  it->second.lost = true;
+  if (it != seen_.end()) it->second.lost = true;
 }
 
 std::string StatusBoard::State(const Seen& seen, double now_s) const {

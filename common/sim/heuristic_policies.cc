@@ -122,6 +122,23 @@ int ExpertPolicy::GreedyTarget(SubAreaBatch& sub, int r) const {
   return best;
 }
 
+namespace {
+// No flight, in the learner's encoding (heading and distance at their lowest).
+void Hover(float* act) {
+  act[0] = -1.0f;
+  act[1] = -1.0f;
+}
+}  // namespace
+
+void ExpertPolicy::FlyGreedy(SubAreaBatch& sub, int r, float* act) const {
+  const int target = GreedyTarget(sub, r);
+  if (target < 0) {
+    Hover(act);
+  } else {
+    FlyTowards(sub.position(r), sub.sd_position(target), act);
+  }
+}
+
 void ExpertPolicy::FlyTowards(const Point& from, const Point& to, float* act) const {
   const double dx = to[0] - from[0], dy = to[1] - from[1];
   double theta = std::atan2(dy, dx);
@@ -180,13 +197,7 @@ void ExpertPolicy::FlyLookahead(SubAreaBatch& sub, int r, float* act) {
   if (reachable == 0) {
     // No waypoint within one slot (a cell without SDs near the start): the plan would only ever
     // hover, so head for the greedy target instead.
-    const int target = GreedyTarget(sub, r);
-    if (target < 0) {
-      act[0] = -1.0f;
-      act[1] = -1.0f;
-    } else {
-      FlyTowards(p, sub.sd_position(target), act);
-    }
+    FlyGreedy(sub, r, act);
     return;
   }
   for (int c = 0; c < n; ++c) {
@@ -235,8 +246,7 @@ void ExpertPolicy::FlyLookahead(SubAreaBatch& sub, int r, float* act) {
     }
   }
   if (target == n) {
-    act[0] = -1.0f;
-    act[1] = -1.0f;
+    Hover(act);
   } else {
     FlyTowards(p, sub.sd_position(target), act);
   }
@@ -297,14 +307,7 @@ void ExpertPolicy::Act(SubAreaBatch& sub, const float*, float* a1, float* a2) {
       FlyLookahead(sub, r, act);
       continue;
     }
-    // Target: the SD position that covers the most fairness-weighted feasible tasks.
-    const int best = GreedyTarget(sub, r);
-    if (best < 0) {  // no SD in the sub-area: hover
-      act[0] = -1.0f;
-      act[1] = -1.0f;
-    } else {
-      FlyTowards(sub.position(r), sub.sd_position(best), act);
-    }
+    FlyGreedy(sub, r, act);
   }
 }
 

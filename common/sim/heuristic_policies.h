@@ -44,6 +44,8 @@ class ExpertPolicy : public Policy {
  private:
   // The SD position covering the most fairness-weighted feasible tasks; -1 for an empty cell.
   int GreedyTarget(SubAreaBatch& sub, int r) const;
+  // expert.route ROUTE_GREEDY: towards GreedyTarget, hovering in an empty cell.
+  void FlyGreedy(SubAreaBatch& sub, int r, float* act) const;
   // The flight from `from` to `to` (at most d_max of it) in the learner's encoding.
   void FlyTowards(const Point& from, const Point& to, float* act) const;
   // expert.route ROUTE_LOOKAHEAD: waypoints are the cell's SD positions (nodes 0..n-1) and the

@@ -22,8 +22,6 @@
 namespace uavmec::sim {
 namespace {
 
-constexpr std::int64_t kEpisode0 = 0;
-
 // One UAV at (500, 500) over `sds`, hand channel (log2(1 + SNR) = 8 straight below, 7.3379 at
 // 60 m, 6.0854 at 120 m), fixed tasks: every covered task fits f_max = 2e10 four times over, so
 // the first S covered are served. Default physics and weights: w_move r_Move of a slot's flight
@@ -37,14 +35,7 @@ std::vector<float> Flight(ExpertRoute route, int horizon, const std::vector<Poin
   if (tweak) tweak(&p);
   p.expert_route = route;
   p.expert_lookahead_slots = horizon;
-  const Layout layout = testing::MakeLayout(p, sds);
-  SubAreaBatch sub(p, layout, 0, 1);
-  sub.Reset(1, &kEpisode0);
-  ExpertPolicy expert(p, sub);
-  std::vector<float> obs(p.ObsDim()), a1(2), a2(p.AllocDim());
-  sub.Observe(nullptr, obs.data());
-  expert.Act(sub, obs.data(), a1.data(), a2.data());
-  return a1;
+  return testing::FirstExpertAction(p, sds).a1;
 }
 
 void ExpectFlight(const std::vector<float>& a1, float heading, float distance) {

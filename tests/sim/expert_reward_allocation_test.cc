@@ -15,8 +15,6 @@
 namespace uavmec::sim {
 namespace {
 
-constexpr std::int64_t kEpisode0 = 0;
-
 // One UAV over n SDs at its position with equal tasks (c = 1) and f_min / f_max = rho.
 std::vector<float> Allocate(double rho, int n, double w_comp) {
   SimParams p = testing::OneUav();
@@ -25,14 +23,7 @@ std::vector<float> Allocate(double rho, int n, double w_comp) {
   p.uav_cpu_hz = 8e9 / 3 / rho;
   p.weights[kComp] = w_comp;
   p.expert_allocation = ExpertAllocation::kRewardOptimal;
-  const Layout layout = testing::MakeLayout(p, std::vector<Point>(n, Point{500, 500}));
-  SubAreaBatch sub(p, layout, 0, 1);
-  sub.Reset(1, &kEpisode0);
-  ExpertPolicy expert(p, sub);
-  std::vector<float> obs(p.ObsDim()), a1(2), a2(p.AllocDim());
-  sub.Observe(nullptr, obs.data());
-  expert.Act(sub, obs.data(), a1.data(), a2.data());
-  return a2;
+  return testing::FirstExpertAction(p, std::vector<Point>(n, Point{500, 500})).a2;
 }
 
 TEST(ExpertRewardAllocation, ByHand) {

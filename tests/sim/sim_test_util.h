@@ -1,10 +1,13 @@
 // Small hand-made scenarios for the simulator tests.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
+#include "sim/heuristic_policies.h"
 #include "sim/layout.h"
 #include "sim/params.h"
+#include "sim/sub_area.h"
 
 namespace uavmec::sim::testing {
 
@@ -54,6 +57,23 @@ inline std::vector<float> AllTo(const SimParams& p, int k) {
   std::vector<float> a(p.AllocDim(), 0.0f);
   a[k] = 1.0f;
   return a;
+}
+
+// The Expert's actions in the first slot of episode 0 of one replica over `sds`.
+struct ExpertAction {
+  std::vector<float> a1, a2;
+};
+inline ExpertAction FirstExpertAction(const SimParams& p, const std::vector<Point>& sds) {
+  const Layout layout = MakeLayout(p, sds);
+  SubAreaBatch sub(p, layout, 0, 1);
+  const std::int64_t episode0 = 0;
+  sub.Reset(1, &episode0);
+  ExpertPolicy expert(p, sub);
+  ExpertAction out{std::vector<float>(2), std::vector<float>(p.AllocDim())};
+  std::vector<float> obs(p.ObsDim());
+  sub.Observe(nullptr, obs.data());
+  expert.Act(sub, obs.data(), out.a1.data(), out.a2.data());
+  return out;
 }
 
 }  // namespace uavmec::sim::testing
