@@ -187,15 +187,27 @@ void Dirichlet<Scalar>::Mean(const ConstMatrixRef<Scalar>& z, Matrix* mean) {
 template <typename Scalar>
 void Dirichlet<Scalar>::LogProbEntropy(const ConstMatrixRef<Scalar>& z,
                                        const ConstMatrixRef<Scalar>& x, RowVector* logp,
-                                       RowVector* entropy) {
-  const Eigen::Index kk = z.rows();
+                                       RowVector* entropy, DirichletTerms* keep) {
+  const Eigen::Index kk = z.rows(), cols = z.cols();
   CheckComponents(kk);
-  assert(logp == nullptr || (x.rows() == kk && x.cols() == z.cols()));
-  if (logp != nullptr) logp->resize(z.cols());
-  if (entropy != nullptr) entropy->resize(z.cols());
-  double alpha[kMaxDirichletComponents];
-  for (Eigen::Index i = 0; i < z.cols(); ++i) {
-    const double alpha0 = ColumnConcentrations(z.col(i).data(), kk, alpha, nullptr);
+  assert(logp == nullptr || (x.rows() == kk && x.cols() == cols));
+  assert(keep == nullptr || (logp != nullptr && entropy != nullptr));
+  if (logp != nullptr) logp->resize(cols);
+  if (entropy != nullptr) entropy->resize(cols);
+  if (keep != nullptr) {
+    keep->components = kk;
+    keep->columns = cols;
+    for (auto* v : {&keep->alpha, &keep->dalpha, &keep->psi, &keep->log_x}) v->resize(kk * cols);
+    keep->alpha0.resize(cols);
+    keep->psi0.resize(cols);
+  }
+  double column_alpha[kMaxDirichletComponents];
+  double column_dalpha[kMaxDirichletComponents];
+  for (Eigen::Index i = 0; i < cols; ++i) {
+    double* alpha = keep != nullptr ? &keep->alpha[kk * i] : column_alpha;
+    double* dalpha = keep != nullptr ? &keep->dalpha[kk * i] : column_dalpha;
+    const double alpha0 =
+        ColumnConcentrations(z.col(i).data(), kk, alpha, keep != nullptr ? dalpha : nullptr);
     // log B(alpha) = sum_k lgamma(alpha_k) - lgamma(alpha_0), shared by both.
     // lgamma_r: std::lgamma writes the global signgam, a data race with per-UAV update threads.
     int sign = 0;
@@ -204,15 +216,27 @@ void Dirichlet<Scalar>::LogProbEntropy(const ConstMatrixRef<Scalar>& z,
     double psi_term = 0.0;
     for (Eigen::Index k = 0; k < kk; ++k) {
       log_beta += lgamma_r(alpha[k], &sign);
-      if (logp != nullptr) log_term += (alpha[k] - 1.0) * std::log(static_cast<double>(x(k, i)));
-      if (entropy != nullptr) psi_term += (alpha[k] - 1.0) * Digamma(alpha[k]);
+      if (logp != nullptr) {
+        const double log_x = std::log(static_cast<double>(x(k, i)));
+        if (keep != nullptr) keep->log_x[kk * i + k] = log_x;
+        log_term += (alpha[k] - 1.0) * log_x;
+      }
+      if (entropy != nullptr) {
+        const double psi = Digamma(alpha[k]);
+        if (keep != nullptr) keep->psi[kk * i + k] = psi;
+        psi_term += (alpha[k] - 1.0) * psi;
+      }
     }
     // log p = -log B(alpha) + sum_k (alpha_k - 1) log x_k
     if (logp != nullptr) (*logp)(i) = static_cast<Scalar>(log_term - log_beta);
     // H = log B(alpha) + (alpha_0 - K) psi(alpha_0) - sum_k (alpha_k - 1) psi(alpha_k)
     if (entropy != nullptr) {
-      (*entropy)(i) =
-          static_cast<Scalar>(log_beta + (alpha0 - double(kk)) * Digamma(alpha0) - psi_term);
+      const double psi0 = Digamma(alpha0);
+      if (keep != nullptr) {
+        keep->alpha0[i] = alpha0;
+        keep->psi0[i] = psi0;
+      }
+      (*entropy)(i) = static_cast<Scalar>(log_beta + (alpha0 - double(kk)) * psi0 - psi_term);
     }
   }
 }
@@ -232,25 +256,39 @@ template <typename Scalar>
 void Dirichlet<Scalar>::Gradient(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& x,
                                  const Scalar* w_logp, const Scalar* w_entropy,
                                  Eigen::Index w_logp_stride, Eigen::Index w_entropy_stride,
-                                 Matrix* dz) {
+                                 Matrix* dz, const DirichletTerms* kept) {
   const Eigen::Index kk = z.rows();
   CheckComponents(kk);
   assert(w_logp == nullptr || (x.rows() == kk && x.cols() == z.cols()));
+  assert(kept == nullptr || (kept->components == kk && kept->columns == z.cols()));
   dz->resize(kk, z.cols());
-  double alpha[kMaxDirichletComponents];
-  double dalpha[kMaxDirichletComponents];
+  double column_alpha[kMaxDirichletComponents];
+  double column_dalpha[kMaxDirichletComponents];
   for (Eigen::Index i = 0; i < z.cols(); ++i) {
-    const double alpha0 = ColumnConcentrations(z.col(i).data(), kk, alpha, dalpha);
+    const double* alpha = column_alpha;
+    const double* dalpha = column_dalpha;
+    double alpha0 = 0.0;
+    if (kept != nullptr) {
+      alpha = &kept->alpha[kk * i];
+      dalpha = &kept->dalpha[kk * i];
+      alpha0 = kept->alpha0[i];
+    } else {
+      alpha0 = ColumnConcentrations(z.col(i).data(), kk, column_alpha, column_dalpha);
+    }
     const double wl = w_logp != nullptr ? static_cast<double>(w_logp[i * w_logp_stride]) : 0.0;
     const double we =
         w_entropy != nullptr ? static_cast<double>(w_entropy[i * w_entropy_stride]) : 0.0;
-    const double psi0 = w_logp != nullptr ? Digamma(alpha0) : 0.0;
+    double psi0 = 0.0;
+    if (w_logp != nullptr) psi0 = kept != nullptr ? kept->psi0[i] : Digamma(alpha0);
     const double common = w_entropy != nullptr ? (alpha0 - double(kk)) * Trigamma(alpha0) : 0.0;
     for (Eigen::Index k = 0; k < kk; ++k) {
       double d = 0.0;
       // dlogp/dalpha_k = psi(alpha_0) - psi(alpha_k) + log x_k
       if (w_logp != nullptr) {
-        d += wl * (psi0 - Digamma(alpha[k]) + std::log(static_cast<double>(x(k, i))));
+        const double psi = kept != nullptr ? kept->psi[kk * i + k] : Digamma(alpha[k]);
+        const double log_x =
+            kept != nullptr ? kept->log_x[kk * i + k] : std::log(static_cast<double>(x(k, i)));
+        d += wl * (psi0 - psi + log_x);
       }
       // dH/dalpha_k = (alpha_0 - K) psi'(alpha_0) - (alpha_k - 1) psi'(alpha_k)
       if (w_entropy != nullptr) d += we * (common - (alpha[k] - 1.0) * Trigamma(alpha[k]));
@@ -279,10 +317,11 @@ template <typename Scalar>
 void Dirichlet<Scalar>::LogProbEntropyGrad(const ConstMatrixRef<Scalar>& z,
                                            const ConstMatrixRef<Scalar>& x,
                                            const ConstRowVectorRef<Scalar>& w_logp,
-                                           const ConstRowVectorRef<Scalar>& w_entropy, Matrix* dz) {
+                                           const ConstRowVectorRef<Scalar>& w_entropy, Matrix* dz,
+                                           const DirichletTerms* kept) {
   assert(w_logp.size() == z.cols() && w_entropy.size() == z.cols());
-  Gradient(z, x, w_logp.data(), w_entropy.data(), w_logp.innerStride(), w_entropy.innerStride(),
-           dz);
+  Gradient(z, x, w_logp.data(), w_entropy.data(), w_logp.innerStride(), w_entropy.innerStride(), dz,
+           kept);
 }
 
 template class DiagGaussian<float>;

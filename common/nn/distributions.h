@@ -6,6 +6,8 @@
 // *Grad functions overwrite (not accumulate) their outputs with d(sum_i w_i f_i)/d(input).
 #pragma once
 
+#include <vector>
+
 #include "base/rng.h"
 #include "nn/types.h"
 
@@ -47,6 +49,18 @@ class DiagGaussian {
 // Components a Dirichlet may have (scratch is on the stack); more throws std::invalid_argument.
 inline constexpr int kMaxDirichletComponents = 64;
 
+// What log p, H and their gradients share, per component (k + K i for column i): alpha, its
+// derivative sigmoid(z), psi(alpha) and log x, and per column alpha_0 and psi(alpha_0).
+// LogProbEntropy fills it and LogProbEntropyGrad on the same z and x reads it back, so a PPO
+// minibatch evaluates each softplus, digamma and log once instead of twice; the values are the
+// very doubles either call would compute, so results do not change by a bit. Vectors keep their
+// capacity, so a steady-state update does not touch the heap.
+struct DirichletTerms {
+  Eigen::Index components = 0, columns = 0;
+  std::vector<double> alpha, dalpha, psi, log_x;
+  std::vector<double> alpha0, psi0;
+};
+
 // Dirichlet over the (S+1)-simplex with concentrations alpha = softplus(z) + 1e-3 from the network
 // head z (K x B). Sampling draws Gamma variates in double (in log space for alpha < 1, so tiny
 // concentrations do not underflow to an all-zero draw), normalises, clamps each component to at
@@ -80,8 +94,10 @@ class Dirichlet {
   static void Entropy(const ConstMatrixRef<Scalar>& z, RowVector* entropy);
 
   // Both at once, sharing log B(alpha); either output may be null (x is unused without logp).
+  // With `keep`, both outputs are required and the shared terms are stored there for
+  // LogProbEntropyGrad.
   static void LogProbEntropy(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& x,
-                             RowVector* logp, RowVector* entropy);
+                             RowVector* logp, RowVector* entropy, DirichletTerms* keep = nullptr);
 
   // For L = sum_i w_i logp_i, through dalpha_k/dz_k = sigmoid(z_k):
   //   dlogp/dalpha_k = psi(alpha_0) - psi(alpha_k) + log x_k.
@@ -95,15 +111,18 @@ class Dirichlet {
 
   // Both at once, L = sum_i (w_logp_i logp_i + w_entropy_i H_i), sharing the digamma calls: the
   // form a PPO minibatch wants.
+  // `kept`, if given, must come from LogProbEntropy on this z and x.
   static void LogProbEntropyGrad(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& x,
                                  const ConstRowVectorRef<Scalar>& w_logp,
-                                 const ConstRowVectorRef<Scalar>& w_entropy, Matrix* dz);
+                                 const ConstRowVectorRef<Scalar>& w_entropy, Matrix* dz,
+                                 const DirichletTerms* kept = nullptr);
 
  private:
   // dz for L = sum_i (w_logp_i logp_i + w_entropy_i H_i); a null weight drops its term.
   static void Gradient(const ConstMatrixRef<Scalar>& z, const ConstMatrixRef<Scalar>& x,
                        const Scalar* w_logp, const Scalar* w_entropy, Eigen::Index w_logp_stride,
-                       Eigen::Index w_entropy_stride, Matrix* dz);
+                       Eigen::Index w_entropy_stride, Matrix* dz,
+                       const DirichletTerms* kept = nullptr);
 };
 
 // softplus(z) = log(1 + e^z), without overflow for large |z|.

@@ -218,11 +218,12 @@ void PpoAgent::Epochs(PpoStats* stats) {
         nn::Mlp<float>& alloc = actor_.alloc();
         const auto z = alloc.Forward(mb_obs_);
         // Log-prob and entropy in one pass over the special functions (they dominate here).
-        nn::Dirichlet<float>::LogProbEntropy(z, mb_alloc_, &mb_logp_, &mb_entropy_);
+        nn::Dirichlet<float>::LogProbEntropy(z, mb_alloc_, &mb_logp_, &mb_entropy_, &mb_dirichlet_);
         const SurrogateStats s2 = ClippedSurrogate<float>(mb_logp_, mb_logp_alloc_old_, mb_adv_,
                                                           ppo.clip_epsilon(), &mb_dlogp_);
         mb_dentropy_.setConstant(m, static_cast<float>(-ppo.entropy_coef_alloc() / m));
-        nn::Dirichlet<float>::LogProbEntropyGrad(z, mb_alloc_, mb_dlogp_, mb_dentropy_, &mb_dz_);
+        nn::Dirichlet<float>::LogProbEntropyGrad(z, mb_alloc_, mb_dlogp_, mb_dentropy_, &mb_dz_,
+                                                 &mb_dirichlet_);
         alloc.ZeroGrad();
         alloc.Backward(mb_obs_, mb_dz_);
         stats->grad_norm_alloc += nn::ClipGradNorm<float>({alloc.grads()}, max_norm);

@@ -19,6 +19,7 @@
 
 #include "base/rng.h"
 #include "config.pb.h"
+#include "nn/distributions.h"
 #include "nn/mlp.h"
 #include "nn/normalizer.h"
 #include "nn/optimizer.h"
@@ -114,6 +115,7 @@ class PpoAgent {
   Eigen::RowVectorXf mb_logp_flight_old_, mb_logp_alloc_old_, mb_adv_, mb_ret_, mb_logp_, mb_dlogp_,
       mb_dentropy_, mb_entropy_, mb_value_, mb_dvalue_;
   Eigen::VectorXf dlog_std_;
+  nn::DirichletTerms mb_dirichlet_;
   std::vector<int> perm_;
 };
 

@@ -310,6 +310,32 @@ TEST_P(DirichletGradientTest, LogProbAndEntropyGradientsMatchFiniteDifferences) 
   EXPECT_GT(dz_entropy.norm(), 1e-3);
 }
 
+// The terms LogProbEntropy keeps give LogProbEntropyGrad the values it would compute itself, to
+// the bit, and log p and H do not change for keeping them; a second, smaller batch reuses them.
+TEST_P(DirichletGradientTest, KeptTermsChangeNoBit) {
+  const int k = 5;
+  Rng rng(29);
+  for (int b : {6, 3}) {
+    const Eigen::MatrixXf z =
+        (RandomMatrix(k, b, rng, 1.5).array() + GetParam()).matrix().cast<float>();
+    Eigen::MatrixXf x;
+    Dirichlet<float>::Sample(z, rng, &x);
+    const Eigen::RowVectorXf wl = RandomMatrix(1, b, rng).cast<float>();
+    const Eigen::RowVectorXf we = RandomMatrix(1, b, rng).cast<float>();
+    Eigen::RowVectorXf logp, h, logp_kept, h_kept;
+    Eigen::MatrixXf dz, dz_kept;
+    DirichletTerms terms;
+    Dirichlet<float>::LogProbEntropy(z, x, &logp, &h);
+    Dirichlet<float>::LogProbEntropy(z, x, &logp_kept, &h_kept, &terms);
+    Dirichlet<float>::LogProbEntropyGrad(z, x, wl, we, &dz);
+    Dirichlet<float>::LogProbEntropyGrad(z, x, wl, we, &dz_kept, &terms);
+    EXPECT_TRUE((logp.array() == logp_kept.array()).all()) << "batch " << b;
+    EXPECT_TRUE((h.array() == h_kept.array()).all()) << "batch " << b;
+    EXPECT_TRUE((dz.array() == dz_kept.array()).all()) << "batch " << b;
+    EXPECT_GT(dz.norm(), 1e-3);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(ConcentrationRanges, DirichletGradientTest,
                          ::testing::Values(-4.0, 0.0, 2.5));
 

@@ -77,6 +77,9 @@ TEST(NoMallocTest, DistributionsAndNormalizer) {
   Eigen::RowVectorXf logp(120), h(120);
   obs.setRandom();
   RunningMeanStd rms(82);
+  DirichletTerms terms;  // grown once, as a PPO agent's first minibatch grows it
+  x.setConstant(0.2f);
+  Dirichlet<float>::LogProbEntropy(z, x, &logp, &h, &terms);
   {
     NoMalloc guard;
     DiagGaussian<float>::Sample(mean, log_std, rng, &a);
@@ -85,6 +88,8 @@ TEST(NoMallocTest, DistributionsAndNormalizer) {
     Dirichlet<float>::Sample(z, rng, &x);
     Dirichlet<float>::LogProbEntropy(z, x, &logp, &h);
     Dirichlet<float>::LogProbEntropyGrad(z, x, w, w, &dz);
+    Dirichlet<float>::LogProbEntropy(z, x, &logp, &h, &terms);
+    Dirichlet<float>::LogProbEntropyGrad(z, x, w, w, &dz, &terms);
     rms.Update(obs);
     rms.Normalize(obs, &nobs);
   }
