@@ -146,6 +146,29 @@ void Mlp<Scalar>::Backward(const ConstMatrixRef<Scalar>& x, const ConstMatrixRef
 }
 
 template <typename Scalar>
+void Mlp<Scalar>::BackwardToInput(const ConstMatrixRef<Scalar>& dy, Eigen::Index first,
+                                  Eigen::Index count, Matrix* dx) {
+  assert(dy.cols() == batch_ && dy.rows() == output_dim());
+  assert(first >= 0 && count >= 0 && first + count <= input_dim());
+  const Eigen::Index b = batch_;
+  const int layers = num_layers();
+  for (int l = layers - 1; l > 0; --l) {
+    const ConstMatrixRef<Scalar> d =
+        l + 1 == layers ? dy : ConstMatrixRef<Scalar>(View(delta_[l], b));
+    auto prev = View(delta_[l - 1], b);
+    prev.noalias() = weight(l).transpose() * d;
+    prev.array() *= Scalar(1) - View(act_[l - 1], b).array().square();
+  }
+  const ConstMatrixRef<Scalar> d0 = layers == 1 ? dy : ConstMatrixRef<Scalar>(View(delta_[0], b));
+  // The whole input's gradient, then the band: a product over the band's rows alone would cost
+  // less but take other kernel paths in Eigen, whose different rounding would change every DDPG
+  // and MADDPG run from the ones the weight-gradient version computed.
+  auto full = View(input_grad_, b);
+  full.noalias() = weight(0).transpose() * d0;
+  *dx = full.middleRows(first, count);
+}
+
+template <typename Scalar>
 ConstMatrixMap<Scalar> Mlp<Scalar>::InputGradient(const ConstMatrixRef<Scalar>& x) {
   if (output_dim() != 1) throw std::logic_error("Mlp::InputGradient needs a scalar output");
   Forward(x);

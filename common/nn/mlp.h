@@ -79,6 +79,14 @@ class Mlp {
   void Backward(const ConstMatrixRef<Scalar>& x, const ConstMatrixRef<Scalar>& dy,
                 Matrix* dx = nullptr);
 
+  // Given dy = dL/dy at the last Forward, sets dx (resized to `count` x B) to dL/dx for input rows
+  // [first, first + count) and leaves grads() alone: what a network needs when it is a fixed
+  // function inside another's loss (the Q critic under the deterministic policy gradient), where
+  // Backward's weight gradients would be thrown away. The values are Backward's dx rows to the
+  // bit.
+  void BackwardToInput(const ConstMatrixRef<Scalar>& dy, Eigen::Index first, Eigen::Index count,
+                       Matrix* dx);
+
   // Double backpropagation, for scalar-output networks (output_dim() == 1), e.g. the GAIL
   // discriminator's gradient penalty.
   //

@@ -114,10 +114,10 @@ double DeterministicLearner::ActorGradient(const Eigen::MatrixXf& obs_n, Eigen::
   const double mean_q = Mean(q_);
   // L = -mean Q: dL/dQ = -1/B per sample; dQ/da from the critic's input gradient.
   dq_.setConstant(b, -1.0f / static_cast<float>(b));
-  critic_.ZeroGrad();  // the critic's own step zeroes again; these gradients are discarded
-  critic_.Backward(*x, dq_, &dx_);
-  dflight_ = dx_.middleRows(action_row, kFlightDim);
-  dalloc_ = dx_.middleRows(action_row + kFlightDim, alloc_dim_);
+  // The critic is held fixed here: only dQ/da of this agent's action rows is needed.
+  critic_.BackwardToInput(dq_, action_row, action_dim(), &dx_);
+  dflight_ = dx_.topRows(kFlightDim);
+  dalloc_ = dx_.bottomRows(alloc_dim_);
   TanhBackward(flight_, dflight_, &dpre_flight_);
   SoftmaxBackward(alloc_, dalloc_, &dz_);
   if (preactivation_l2_ > 0) {

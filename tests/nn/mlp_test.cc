@@ -198,6 +198,30 @@ TEST_P(MlpGradientTest, GradientPenaltyMatchesFiniteDifferences) {
   }
 }
 
+// A band of input rows, the parameter gradients untouched: the numeric dL/dx of those rows.
+TEST_P(MlpGradientTest, BackwardToInputGivesTheRowsOfTheInputGradientOnly) {
+  Mlp<double> net = RandomNet(GetParam(), 14);
+  Rng rng(15);
+  Eigen::MatrixXd x = RandomMatrix(net.input_dim(), 5, rng);
+  const Eigen::MatrixXd c = RandomMatrix(net.output_dim(), 5, rng);
+  for (double& g : net.grads()) g = 0.5;
+  const Eigen::MatrixXd dy = c + Eigen::MatrixXd(net.Forward(x));
+  const Eigen::Index first = 1, count = net.input_dim() - 1;
+  Eigen::MatrixXd dx;
+  net.BackwardToInput(dy, first, count, &dx);
+  for (double g : net.grads()) EXPECT_EQ(g, 0.5);
+  const auto numeric_x =
+      NumericGradient(x.data(), std::size_t(x.size()), [&] { return Loss(net, x, c); });
+  const Eigen::MatrixXd numeric =
+      Eigen::Map<const Eigen::MatrixXd>(numeric_x.data(), x.rows(), x.cols())
+          .middleRows(first, count);
+  ASSERT_EQ(dx.rows(), count);
+  ASSERT_EQ(dx.cols(), x.cols());
+  EXPECT_LT(MaxRelativeError(dx.data(),
+                             std::vector<double>(numeric.data(), numeric.data() + numeric.size())),
+            kMaxRelativeError);
+}
+
 INSTANTIATE_TEST_SUITE_P(Shapes, MlpGradientTest,
                          ::testing::Values(std::vector<int>{5, 7, 6, 3}, std::vector<int>{4, 6, 2},
                                            std::vector<int>{3, 2}));
