@@ -72,7 +72,7 @@ std::vector<UpdateStats> Maddpg::Update(const Round& round, const ParallelFor& p
       }
     }
   }
-  const int b = ddpg.minibatch();
+  const int b = ddpg.maddpg_minibatch();
   const int steps =
       replay_.size() >= std::max<std::int64_t>(config_.exploration().warmup_transitions(), b)
           ? GradientSteps(ddpg, transitions)

@@ -5,7 +5,8 @@
 //   BM_Update/algo     one update round of one world, every UAV's agent on its B = E x T = 480
 //                      samples (10 epochs, 4 minibatches), on one thread: ppo, dppoil, mappo
 //   BM_OffPolicyUpdate/algo  one round of DDPG / MADDPG on a full-enough replay: 48 gradient steps
-//                      per agent on minibatches of 256, on one thread (gradient steps/s, samples/s)
+//                      per agent on the default minibatches (DDPG 64, MADDPG 256), on one thread
+//                      (gradient steps/s, samples/s)
 //   BM_ReplaySample    drawing and gathering one minibatch of 256 transitions
 #include <benchmark/benchmark.h>
 
@@ -52,6 +53,11 @@ double ForwardFlop(const std::vector<int>& sizes) {
 // first (no gradient is needed for the input).
 double ForwardBackwardFlop(const std::vector<int>& sizes) {
   return 3.0 * ForwardFlop(sizes) - 2.0 * sizes[0] * sizes[1];
+}
+
+// Backpropagation to `rows` of the input alone, no weight gradients (Mlp::BackwardToInput).
+double BackwardToInputFlop(const std::vector<int>& sizes, int rows) {
+  return ForwardFlop(sizes) - 2.0 * (sizes[0] - rows) * sizes[1];
 }
 
 void ReportFlops(benchmark::State& state, double flop_per_item, double items) {
@@ -187,18 +193,19 @@ void BM_OffPolicyUpdate(benchmark::State& state) {
   }
   // FLOP per minibatch sample and agent: the critic step (forward + backward), the target
   // critic's and target actor's forwards, and the actor step (actor forward, critic forward and
-  // backward with its input gradient, actor backward).
+  // backward to the agent's action rows only, actor backward).
   const auto& c = cfg.network();
   const int n = f.p.num_uavs, od = f.p.ObsDim(), ad = 2 + f.p.AllocDim();
   const int critic_in = kind == config::Run::MADDPG ? n * (od + ad) : od + ad;
   const auto flight = rl::LayerSizes(od, c.hidden(), c.layers(), 2);
   const auto alloc = rl::LayerSizes(od, c.hidden(), c.layers(), f.p.AllocDim());
   const auto critic = rl::LayerSizes(critic_in, cfg.ddpg().hidden(), c.layers(), 1);
-  const double per_sample = 2 * ForwardBackwardFlop(critic) + ForwardFlop(critic) +
-                            2.0 * critic_in * cfg.ddpg().hidden() + ForwardBackwardFlop(flight) +
+  const double per_sample = ForwardBackwardFlop(critic) + 2 * ForwardFlop(critic) +
+                            BackwardToInputFlop(critic, ad) + ForwardBackwardFlop(flight) +
                             ForwardBackwardFlop(alloc) + ForwardFlop(flight) + ForwardFlop(alloc);
   const double samples =
-      static_cast<double>(state.iterations()) * steps * n * cfg.ddpg().minibatch();
+      static_cast<double>(state.iterations()) * steps * n *
+      (kind == config::Run::MADDPG ? cfg.ddpg().maddpg_minibatch() : cfg.ddpg().minibatch());
   state.SetLabel(rl::AlgorithmName(kind));
   state.counters["gradient_steps_per_s"] = benchmark::Counter(
       static_cast<double>(state.iterations()) * steps * n, benchmark::Counter::kIsRate);

@@ -264,10 +264,10 @@ TEST_F(Integration, OffPolicySyncRunsEqualTheInProcessDriver) {
   for (const char* algo : {"ddpg", "maddpg"}) {
     SCOPED_TRACE(algo);
     const std::string tag = algo;
-    const std::string cfg =
-        Config("episodes: 24 seed: 3 algorithm: " + std::string(tag == "ddpg" ? "DDPG" : "MADDPG") +
-                   " } exploration { warmup_transitions: 80 } ddpg { minibatch: 32 ",
-               "", tag + ".pbtxt");
+    const std::string cfg = Config(
+        "episodes: 24 seed: 3 algorithm: " + std::string(tag == "ddpg" ? "DDPG" : "MADDPG") +
+            " } exploration { warmup_transitions: 80 } ddpg { minibatch: 32 maddpg_minibatch: 32 ",
+        "", tag + ".pbtxt");
     auto learner = Learner(cfg, algo, {}, dir_ + "/dds_" + tag);
     auto workers = Workers(cfg);
     ExpectExit(*learner, 0, 90s, "learner");

@@ -105,7 +105,9 @@ TEST_F(CheckpointTest, OffPolicyLearnersResumeExactly) {
   for (const char* algo : {"ddpg", "maddpg"}) {
     SCOPED_TRACE(algo);
     const config::RunConfig cfg = WithAlgorithm(
-        SmallConfig("exploration { warmup_transitions: 24 } ddpg { minibatch: 16 }"), algo);
+        SmallConfig(
+            "exploration { warmup_transitions: 24 } ddpg { minibatch: 16 maddpg_minibatch: 16 }"),
+        algo);
     LearnerCore straight(cfg), stopped(cfg);
     for (int k = 0; k < 4; ++k) {
       Round(straight, k);

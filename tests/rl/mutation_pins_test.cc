@@ -343,7 +343,7 @@ TEST(DdpgUpdate, TerminalTransitionsDoNotBootstrapFromTheTargetCritic) {
 TEST(MaddpgUpdate, EachCriticLearnsFromItsOwnUavsReward) {
   const config::RunConfig cfg =
       WithAlgorithm(SmallConfig("exploration { warmup_transitions: 0 } "
-                                "ddpg { minibatch: 8 gradient_steps_ratio: 0.05 }"),
+                                "ddpg { maddpg_minibatch: 8 gradient_steps_ratio: 0.05 }"),
                     "maddpg");
   LearnerCore same(cfg), other(cfg);
   std::vector<Trajectory> batch = Rollout(same, 0);
