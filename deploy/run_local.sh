@@ -42,8 +42,11 @@ run="uavmec-$(date +%Y%m%d-%H%M%S)-$$"
 out=${out:-$here/runs/$run}
 mkdir -p "$out"
 export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$here/deploy/dds/loopback.xml}
-# as_role ROLE CMD...: runs CMD as that role's identity when --secure (one worker identity per host).
-as_role() { shift; "$@"; }
+# as_role ROLE CMD...: becomes CMD (exec), as that role's identity when --secure (one worker
+# identity per host). Only ever called in a background subshell (start_role), which the exec
+# replaces: the pid the launcher keeps is then the process itself, so its TERM reaches it (a
+# subshell waiting on CMD would die and leave CMD running).
+as_role() { shift; exec "$@"; }
 if [ "$secure" -eq 1 ]; then
   host=$(hostname)
   if [ ! -d "$pki/ca" ]; then
@@ -57,7 +60,8 @@ if [ "$secure" -eq 1 ]; then
     local id=$1
     shift
     [ "$id" != worker ] || id=worker-$host
-    UAVMEC_DDS_IDENTITY=$pki/identities/$id "$@"
+    export UAVMEC_DDS_IDENTITY=$pki/identities/$id
+    exec "$@"
   }
 fi
 
@@ -69,10 +73,39 @@ fi
 uavs=$(awk '/num_uavs:/ {print $2; exit}' "$out/config.pbtxt")
 algo=$(awk '/algorithm:/ {print tolower($2); exit}' "$out/config.pbtxt")
 
-pids=()
+# pids[i] is the process called names[i], logging to logs[i]; a pid is blanked once reaped.
+pids=() names=() logs=()
+start_role() {  # start_role NAME LOG ROLE CMD...: CMD in the background as ROLE, stdout+stderr to LOG
+  local name=$1 log=$2
+  shift 2
+  as_role "$@" > "$log" 2>&1 &
+  pids+=($!) names+=("$name") logs+=("$log")
+}
 stop_all() {
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do [ -n "$p" ] && kill -TERM "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do [ -n "$p" ] && wait "$p" 2>/dev/null || true; done
+}
+# A worker or the expert that fails leaves the learner waiting for its data for ever (a sync run
+# waits for every UAV, and run.stall_timeout_s is off by default), so the launcher stops the run
+# and says which process failed, how, and where its log is. One that exits 0 has finished.
+check_helpers() {
+  local i rc
+  for i in "${!pids[@]}"; do
+    [ -n "${pids[$i]}" ] && [ "${pids[$i]}" != "$learner" ] || continue
+    kill -0 "${pids[$i]}" 2>/dev/null && continue
+    set +e
+    wait "${pids[$i]}"
+    rc=$?
+    set -e
+    pids[$i]=""
+    [ "$rc" -eq 0 ] && continue
+    echo
+    echo "run_local.sh: the ${names[$i]} exited with code $rc; stopping the run (its log: ${logs[$i]})" >&2
+    tail -n 3 "${logs[$i]}" >&2
+    stop_all
+    echo "partial run in $out" >&2
+    exit "$rc"
+  done
 }
 on_interrupt() {
   echo; echo "run_local.sh: stopping every process (the learner checkpoints first)"
@@ -82,25 +115,24 @@ on_interrupt() {
 }
 trap on_interrupt INT TERM
 
-as_role learner "$bin/uavmec_learner" --config "$out/config.pbtxt" --run "$run" --out "$out" \
-  > "$out/learner.log" 2>&1 &
-learner=$!
-pids+=("$learner")
+start_role learner "$out/learner.log" learner "$bin/uavmec_learner" --config "$out/config.pbtxt" \
+  --run "$run" --out "$out"
+learner=${pids[0]}
 if [ "$algo" = dppoil ]; then
-  as_role expert "$bin/uavmec_expert" --config "$out/config.pbtxt" --run "$run" > "$out/expert.log" 2>&1 &
-  pids+=($!)
+  start_role "expert generator" "$out/expert.log" expert "$bin/uavmec_expert" \
+    --config "$out/config.pbtxt" --run "$run"
 fi
 for ((g = 0; g < groups; g++)); do
   for ((u = 0; u < uavs; u++)); do
-    as_role worker "$bin/uavmec_worker" --uav "$u" --group "$g" --replicas "$replicas" --config "$out/config.pbtxt" \
-      --run "$run" --quiet > "$out/worker_g${g}_u${u}.log" 2>&1 &
-    pids+=($!)
+    start_role "worker of group $g, UAV $u" "$out/worker_g${g}_u${u}.log" worker "$bin/uavmec_worker" \
+      --uav "$u" --group "$g" --replicas "$replicas" --config "$out/config.pbtxt" --run "$run" --quiet
   done
 done
 echo "run $run: learner, $([ "$algo" = dppoil ] && echo "expert, ")$((groups * uavs)) workers$([ "$secure" -eq 1 ] && echo ", DDS Security ($([ "$signed" -eq 1 ] && echo signed || echo encrypted), PKI $pki)"); logs in $out"
 
 start=$(date +%s)
 while kill -0 "$learner" 2>/dev/null; do
+  check_helpers
   line=$(grep -E '^episodes ' "$out/learner.log" 2>/dev/null | tail -n 1 || true)
   printf '\r[%4ds] %s\033[K' $(( $(date +%s) - start )) "${line:-waiting for the first update}"
   sleep 1

@@ -40,6 +40,12 @@ add_test(NAME multihost_test
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(multihost_test PROPERTIES LABELS "integration;netns" TIMEOUT 600)
 
+# deploy/run_local.sh with a worker that fails at start: the launcher stops the run and names it.
+add_test(NAME run_local_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_local_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(run_local_test PROPERTIES LABELS "integration;dds" TIMEOUT 240)
+
 # Faults: kill -9 and resume of the learner in a loop, a second learner, stalls, a frozen learner,
 # late peers, a stranger publishing into the run.
 uavmec_add_test(fault_test SOURCES fault_test.cc
