@@ -309,12 +309,14 @@ std::vector<float> Params(checkpoint::Checkpoint c, int a, const std::string& na
 
 // DDPG's target is y = scale r + gamma (1 - done) Q'(o', mu'(o')): with one-slot episodes every
 // transition is terminal, so the target networks cannot reach the update. Two learners that
-// differ only in their target critic must end the update with the same online networks.
+// differ only in their target critic must end the update with the same online networks. MADDPG's
+// minibatch is set far above the replay's 8 transitions: DDPG sampling by it would take no step.
 TEST(DdpgUpdate, TerminalTransitionsDoNotBootstrapFromTheTargetCritic) {
   const config::RunConfig cfg =
       WithAlgorithm(SmallConfig("scenario { slots: 1 } run { replicas: 8 } ppo { minibatches: 1 } "
                                 "exploration { warmup_transitions: 0 } "
-                                "ddpg { minibatch: 4 gradient_steps_ratio: 0.5 }"),
+                                "ddpg { minibatch: 4 maddpg_minibatch: 1000 "
+                                "gradient_steps_ratio: 0.5 }"),
                     "ddpg");
   LearnerCore plain(cfg), shifted(cfg);
   checkpoint::Checkpoint c = plain.ToCheckpoint();
@@ -339,12 +341,13 @@ TEST(DdpgUpdate, TerminalTransitionsDoNotBootstrapFromTheTargetCritic) {
 // MADDPG's critic a regresses on UAV a's own reward: changing UAV 1's rewards changes agent 1's
 // critic and leaves agent 0's networks exactly as they were. One gradient step (0.05 x 12
 // transitions rounds to 1): from a second step on, agent 0's target would see agent 1's target
-// actor, which has learned from UAV 1's rewards by then.
+// actor, which has learned from UAV 1's rewards by then. DDPG's minibatch is set far above the
+// replay's 12 joint transitions: MADDPG sampling by it would take no step.
 TEST(MaddpgUpdate, EachCriticLearnsFromItsOwnUavsReward) {
-  const config::RunConfig cfg =
-      WithAlgorithm(SmallConfig("exploration { warmup_transitions: 0 } "
-                                "ddpg { maddpg_minibatch: 8 gradient_steps_ratio: 0.05 }"),
-                    "maddpg");
+  const config::RunConfig cfg = WithAlgorithm(
+      SmallConfig("exploration { warmup_transitions: 0 } "
+                  "ddpg { minibatch: 1000 maddpg_minibatch: 8 gradient_steps_ratio: 0.05 }"),
+      "maddpg");
   LearnerCore same(cfg), other(cfg);
   std::vector<Trajectory> batch = Rollout(same, 0);
   for (const Trajectory& t : batch) same.AddTrajectory(t);
