@@ -32,7 +32,7 @@ eval_episodes=20 eval_seed=2026
 # Seconds per training episode of one cell in process on one thread of this 2-core machine, unloaded:
 # the ETA's start, scaled by how fast the methods timed in this job ran against their own entry;
 # others get "other". Also the order of the cells within a seed (dearest first).
-prior_rates="ppo 0.0030 dppoil 0.0035 mappo 0.0032 ddpg 0.0040 maddpg 0.0110 other 0.005"
+prior_rates="ppo 0.0030 dppoil 0.0035 mappo 0.0032 ddpg 0.0067 maddpg 0.0110 other 0.005"
 
 while [ $# -gt 0 ]; do
   case "$1" in

@@ -5,7 +5,7 @@
 //   BM_Update/algo     one update round of one world, every UAV's agent on its B = E x T = 480
 //                      samples (10 epochs, 4 minibatches), on one thread: ppo, dppoil, mappo
 //   BM_OffPolicyUpdate/algo  one round of DDPG / MADDPG on a full-enough replay: 48 gradient steps
-//                      per agent on the default minibatches (DDPG 64, MADDPG 256), on one thread
+//                      per agent on each method's default minibatch (256), on one thread
 //                      (gradient steps/s, samples/s)
 //   BM_ReplaySample    drawing and gathering one minibatch of 256 transitions
 #include <benchmark/benchmark.h>
