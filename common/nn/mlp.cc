@@ -122,22 +122,32 @@ ConstMatrixMap<Scalar> Mlp<Scalar>::Forward(const ConstMatrixRef<Scalar>& x) {
 }
 
 template <typename Scalar>
+ConstMatrixRef<Scalar> Mlp<Scalar>::Delta(int l, const ConstMatrixRef<Scalar>& dy) const {
+  if (l + 1 == num_layers()) return dy;
+  return ConstView(delta_[l], batch_);
+}
+
+template <typename Scalar>
+void Mlp<Scalar>::PropagateDelta(int l, const ConstMatrixRef<Scalar>& d) {
+  // delta_{l-1} = (W_l^T delta_l) * (1 - h_{l-1}^2), tanh' written through its output
+  auto prev = View(delta_[l - 1], batch_);
+  prev.noalias() = weight(l).transpose() * d;
+  prev.array() *= Scalar(1) - View(act_[l - 1], batch_).array().square();
+}
+
+template <typename Scalar>
 void Mlp<Scalar>::Backward(const ConstMatrixRef<Scalar>& x, const ConstMatrixRef<Scalar>& dy,
                            Matrix* dx) {
   assert(x.cols() == batch_ && dy.cols() == batch_ && dy.rows() == output_dim());
   const Eigen::Index b = batch_;
   const int layers = num_layers();
   for (int l = layers - 1; l >= 0; --l) {
-    const ConstMatrixRef<Scalar> d =
-        l + 1 == layers ? dy : ConstMatrixRef<Scalar>(View(delta_[l], b));
+    const ConstMatrixRef<Scalar> d = Delta(l, dy);
     // dL/dW_l = delta_l h_{l-1}^T, dL/db_l = sum over the batch of delta_l
     weight_grad(l).noalias() += d * LayerInput(l, x).transpose();
     bias_grad(l).noalias() += d.rowwise().sum();
     if (l > 0) {
-      // delta_{l-1} = (W_l^T delta_l) * (1 - h_{l-1}^2), tanh' written through its output
-      auto prev = View(delta_[l - 1], b);
-      prev.noalias() = weight(l).transpose() * d;
-      prev.array() *= Scalar(1) - View(act_[l - 1], b).array().square();
+      PropagateDelta(l, d);
     } else if (dx != nullptr) {
       dx->resize(input_dim(), b);
       dx->noalias() = weight(0).transpose() * d;
@@ -150,21 +160,12 @@ void Mlp<Scalar>::BackwardToInput(const ConstMatrixRef<Scalar>& dy, Eigen::Index
                                   Eigen::Index count, Matrix* dx) {
   assert(dy.cols() == batch_ && dy.rows() == output_dim());
   assert(first >= 0 && count >= 0 && first + count <= input_dim());
-  const Eigen::Index b = batch_;
-  const int layers = num_layers();
-  for (int l = layers - 1; l > 0; --l) {
-    const ConstMatrixRef<Scalar> d =
-        l + 1 == layers ? dy : ConstMatrixRef<Scalar>(View(delta_[l], b));
-    auto prev = View(delta_[l - 1], b);
-    prev.noalias() = weight(l).transpose() * d;
-    prev.array() *= Scalar(1) - View(act_[l - 1], b).array().square();
-  }
-  const ConstMatrixRef<Scalar> d0 = layers == 1 ? dy : ConstMatrixRef<Scalar>(View(delta_[0], b));
+  for (int l = num_layers() - 1; l > 0; --l) PropagateDelta(l, Delta(l, dy));
   // The whole input's gradient, then the band: a product over the band's rows alone would cost
   // less but take other kernel paths in Eigen, whose different rounding would change every DDPG
   // and MADDPG run from the ones the weight-gradient version computed.
-  auto full = View(input_grad_, b);
-  full.noalias() = weight(0).transpose() * d0;
+  auto full = View(input_grad_, batch_);
+  full.noalias() = weight(0).transpose() * Delta(0, dy);
   *dx = full.middleRows(first, count);
 }
 

@@ -115,6 +115,11 @@ class Mlp {
   }
   // Input to layer l: x for the first layer, else the previous layer's activation.
   ConstMatrixRef<Scalar> LayerInput(int l, const ConstMatrixRef<Scalar>& x) const;
+  // dL/dz_l during a backward sweep: dy at the head, else the delta PropagateDelta left there.
+  ConstMatrixRef<Scalar> Delta(int l, const ConstMatrixRef<Scalar>& dy) const;
+  // delta_{l-1} from d = delta_l (l > 0), into delta_[l - 1]: the step Backward and
+  // BackwardToInput share.
+  void PropagateDelta(int l, const ConstMatrixRef<Scalar>& d);
 
   std::vector<int> sizes_;
   std::vector<LayerShape> shapes_;
