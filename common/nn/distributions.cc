@@ -1,23 +1,16 @@
 #include "nn/distributions.h"
 
 #include <algorithm>
-#include <boost/math/policies/policy.hpp>
-#include <boost/math/special_functions/digamma.hpp>
-#include <boost/math/special_functions/trigamma.hpp>
 #include <cassert>
 #include <cmath>
 #include <stdexcept>
+
+#include "nn/special_functions.h"
 
 namespace uavmec::nn {
 namespace {
 
 constexpr double kHalfLog2Pi = 0.91893853320467274178;  // log(2 pi) / 2
-
-// Full double precision without Boost's default promotion to long double, which is slower.
-using SpecialPolicy = boost::math::policies::policy<boost::math::policies::promote_double<false>>;
-
-double Digamma(double x) { return boost::math::digamma(x, SpecialPolicy()); }
-double Trigamma(double x) { return boost::math::trigamma(x, SpecialPolicy()); }
 
 }  // namespace
 
@@ -101,22 +94,10 @@ void DiagGaussian<Scalar>::EntropyGrad(const ConstVectorRef<Scalar>& log_std, Sc
 
 namespace {
 
-// One column's concentrations alpha_k = softplus(z_k) + 1e-3 and their derivatives sigmoid(z_k),
-// sharing one exp per component; returns alpha_0. The special functions dominate the Dirichlet's
-// cost, so each is evaluated once per component and call.
-template <typename Scalar>
-double ColumnConcentrations(const Scalar* z, Eigen::Index k, double* alpha, double* dalpha) {
-  double alpha0 = 0.0;
-  for (Eigen::Index j = 0; j < k; ++j) {
-    const double zj = static_cast<double>(z[j]);
-    const double e = std::exp(-std::abs(zj));
-    // softplus(z) = max(z, 0) + log(1 + e^-|z|); sigmoid(z) = 1 / (1 + e^-z)
-    alpha[j] = std::max(zj, 0.0) + std::log1p(e) + Dirichlet<Scalar>::kConcentrationOffset;
-    if (dalpha != nullptr) dalpha[j] = zj >= 0.0 ? 1.0 / (1.0 + e) : e / (1.0 + e);
-    alpha0 += alpha[j];
-  }
-  return alpha0;
-}
+// Components evaluated per pass of the special functions: a multiple of their lane width, and
+// small enough for the stack.
+constexpr Eigen::Index kChunk = 512;
+static_assert(kChunk % special::kLane == 0 && kChunk >= kMaxDirichletComponents);
 
 void CheckComponents(Eigen::Index k) {
   if (k > kMaxDirichletComponents) {
@@ -124,16 +105,48 @@ void CheckComponents(Eigen::Index k) {
   }
 }
 
+// Columns [first, first + count) of a K x B matrix, copied to a contiguous K x count block in
+// double.
+template <typename Scalar>
+void GatherColumns(const ConstMatrixRef<Scalar>& m, Eigen::Index first, Eigen::Index count,
+                   double* out) {
+  const Eigen::Index kk = m.rows();
+  for (Eigen::Index i = 0; i < count; ++i) {
+    for (Eigen::Index k = 0; k < kk; ++k) out[kk * i + k] = static_cast<double>(m(k, first + i));
+  }
+}
+
+// Concentrations alpha = softplus(z) + 1e-3 of `count` columns and their derivatives sigmoid(z)
+// (dalpha may be null), with alpha_0 per column.
+template <typename Scalar>
+void ChunkConcentrations(const ConstMatrixRef<Scalar>& z, Eigen::Index first, Eigen::Index count,
+                         double* alpha, double* dalpha, double* alpha0) {
+  const Eigen::Index kk = z.rows();
+  GatherColumns(z, first, count, alpha);
+  special::SoftplusSigmoid(alpha, kk * count, Dirichlet<Scalar>::kConcentrationOffset, alpha,
+                           dalpha);
+  for (Eigen::Index i = 0; i < count; ++i) {
+    double sum = 0.0;
+    for (Eigen::Index k = 0; k < kk; ++k) sum += alpha[kk * i + k];
+    alpha0[i] = sum;
+  }
+}
+
 }  // namespace
 
 template <typename Scalar>
 void Dirichlet<Scalar>::Concentrations(const ConstMatrixRef<Scalar>& z, Matrix* alpha) {
-  CheckComponents(z.rows());
-  double a[kMaxDirichletComponents];
-  alpha->resize(z.rows(), z.cols());
-  for (Eigen::Index i = 0; i < z.cols(); ++i) {
-    ColumnConcentrations(z.col(i).data(), z.rows(), a, nullptr);
-    for (Eigen::Index k = 0; k < z.rows(); ++k) (*alpha)(k, i) = static_cast<Scalar>(a[k]);
+  const Eigen::Index kk = z.rows();
+  CheckComponents(kk);
+  alpha->resize(kk, z.cols());
+  double a[kChunk], a0[kChunk];
+  const Eigen::Index per = kChunk / std::max<Eigen::Index>(kk, 1);
+  for (Eigen::Index c = 0; c < z.cols(); c += per) {
+    const Eigen::Index n = std::min(per, z.cols() - c);
+    ChunkConcentrations(z, c, n, a, nullptr, a0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index k = 0; k < kk; ++k) (*alpha)(k, c + i) = static_cast<Scalar>(a[kk * i + k]);
+    }
   }
 }
 
@@ -144,8 +157,9 @@ void Dirichlet<Scalar>::Sample(const ConstMatrixRef<Scalar>& z, Rng& rng, Matrix
   x->resize(kk, z.cols());
   double alpha[kMaxDirichletComponents];
   double lg[kMaxDirichletComponents];
+  double alpha0 = 0.0;
   for (Eigen::Index i = 0; i < z.cols(); ++i) {
-    ColumnConcentrations(z.col(i).data(), kk, alpha, nullptr);
+    ChunkConcentrations(z, i, 1, alpha, nullptr, &alpha0);
     double top = -HUGE_VAL;
     for (Eigen::Index k = 0; k < kk; ++k) {
       // G ~ Gamma(alpha): for alpha < 1, G = G' U^(1/alpha) with G' ~ Gamma(alpha + 1), drawn in
@@ -201,42 +215,49 @@ void Dirichlet<Scalar>::LogProbEntropy(const ConstMatrixRef<Scalar>& z,
     keep->alpha0.resize(cols);
     keep->psi0.resize(cols);
   }
-  double column_alpha[kMaxDirichletComponents];
-  double column_dalpha[kMaxDirichletComponents];
-  for (Eigen::Index i = 0; i < cols; ++i) {
-    double* alpha = keep != nullptr ? &keep->alpha[kk * i] : column_alpha;
-    double* dalpha = keep != nullptr ? &keep->dalpha[kk * i] : column_dalpha;
-    const double alpha0 =
-        ColumnConcentrations(z.col(i).data(), kk, alpha, keep != nullptr ? dalpha : nullptr);
-    // log B(alpha) = sum_k lgamma(alpha_k) - lgamma(alpha_0), shared by both.
-    // lgamma_r: std::lgamma writes the global signgam, a data race with per-UAV update threads.
-    int sign = 0;
-    double log_beta = -lgamma_r(alpha0, &sign);
-    double log_term = 0.0;
-    double psi_term = 0.0;
-    for (Eigen::Index k = 0; k < kk; ++k) {
-      log_beta += lgamma_r(alpha[k], &sign);
-      if (logp != nullptr) {
-        const double log_x = std::log(static_cast<double>(x(k, i)));
-        if (keep != nullptr) keep->log_x[kk * i + k] = log_x;
-        log_term += (alpha[k] - 1.0) * log_x;
+  double alpha[kChunk], dalpha[kChunk], log_gamma[kChunk], psi[kChunk], log_x[kChunk];
+  double alpha0[kChunk], log_gamma0[kChunk], psi0[kChunk];
+  const Eigen::Index per = kChunk / std::max<Eigen::Index>(kk, 1);
+  for (Eigen::Index c = 0; c < cols; c += per) {
+    const Eigen::Index n = std::min(per, cols - c), m = kk * n;
+    ChunkConcentrations(z, c, n, alpha, keep != nullptr ? dalpha : nullptr, alpha0);
+    special::LogGamma(alpha, m, log_gamma);
+    special::LogGamma(alpha0, n, log_gamma0);
+    if (logp != nullptr) {
+      GatherColumns(x, c, n, log_x);
+      special::Log(log_x, m, log_x);
+    }
+    if (entropy != nullptr) {
+      special::Digamma(alpha, m, psi);
+      special::Digamma(alpha0, n, psi0);
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      // log B(alpha) = sum_k lgamma(alpha_k) - lgamma(alpha_0), shared by both.
+      double log_beta = -log_gamma0[i];
+      double log_term = 0.0;
+      double psi_term = 0.0;
+      for (Eigen::Index k = 0; k < kk; ++k) {
+        const Eigen::Index j = kk * i + k;
+        log_beta += log_gamma[j];
+        if (logp != nullptr) log_term += (alpha[j] - 1.0) * log_x[j];
+        if (entropy != nullptr) psi_term += (alpha[j] - 1.0) * psi[j];
       }
+      // log p = -log B(alpha) + sum_k (alpha_k - 1) log x_k
+      if (logp != nullptr) (*logp)(c + i) = static_cast<Scalar>(log_term - log_beta);
+      // H = log B(alpha) + (alpha_0 - K) psi(alpha_0) - sum_k (alpha_k - 1) psi(alpha_k)
       if (entropy != nullptr) {
-        const double psi = Digamma(alpha[k]);
-        if (keep != nullptr) keep->psi[kk * i + k] = psi;
-        psi_term += (alpha[k] - 1.0) * psi;
+        (*entropy)(c + i) =
+            static_cast<Scalar>(log_beta + (alpha0[i] - double(kk)) * psi0[i] - psi_term);
       }
     }
-    // log p = -log B(alpha) + sum_k (alpha_k - 1) log x_k
-    if (logp != nullptr) (*logp)(i) = static_cast<Scalar>(log_term - log_beta);
-    // H = log B(alpha) + (alpha_0 - K) psi(alpha_0) - sum_k (alpha_k - 1) psi(alpha_k)
-    if (entropy != nullptr) {
-      const double psi0 = Digamma(alpha0);
-      if (keep != nullptr) {
-        keep->alpha0[i] = alpha0;
-        keep->psi0[i] = psi0;
-      }
-      (*entropy)(i) = static_cast<Scalar>(log_beta + (alpha0 - double(kk)) * psi0 - psi_term);
+    if (keep != nullptr) {
+      const Eigen::Index at = kk * c;
+      std::copy_n(alpha, m, &keep->alpha[at]);
+      std::copy_n(dalpha, m, &keep->dalpha[at]);
+      std::copy_n(psi, m, &keep->psi[at]);
+      std::copy_n(log_x, m, &keep->log_x[at]);
+      std::copy_n(alpha0, n, &keep->alpha0[c]);
+      std::copy_n(psi0, n, &keep->psi0[c]);
     }
   }
 }
@@ -257,43 +278,56 @@ void Dirichlet<Scalar>::Gradient(const ConstMatrixRef<Scalar>& z, const ConstMat
                                  const Scalar* w_logp, const Scalar* w_entropy,
                                  Eigen::Index w_logp_stride, Eigen::Index w_entropy_stride,
                                  Matrix* dz, const DirichletTerms* kept) {
-  const Eigen::Index kk = z.rows();
+  const Eigen::Index kk = z.rows(), cols = z.cols();
   CheckComponents(kk);
-  assert(w_logp == nullptr || (x.rows() == kk && x.cols() == z.cols()));
-  assert(kept == nullptr || (kept->components == kk && kept->columns == z.cols()));
-  dz->resize(kk, z.cols());
-  double column_alpha[kMaxDirichletComponents];
-  double column_dalpha[kMaxDirichletComponents];
-  for (Eigen::Index i = 0; i < z.cols(); ++i) {
-    const double* alpha = column_alpha;
-    const double* dalpha = column_dalpha;
-    double alpha0 = 0.0;
+  assert(w_logp == nullptr || (x.rows() == kk && x.cols() == cols));
+  assert(kept == nullptr || (kept->components == kk && kept->columns == cols));
+  dz->resize(kk, cols);
+  // Without kept terms they are computed here, chunk by chunk, into these.
+  double own_alpha[kChunk], own_dalpha[kChunk], own_psi[kChunk], own_log_x[kChunk];
+  double own_alpha0[kChunk], own_psi0[kChunk];
+  double trigamma[kChunk], trigamma0[kChunk];
+  const Eigen::Index per = kChunk / std::max<Eigen::Index>(kk, 1);
+  for (Eigen::Index c = 0; c < cols; c += per) {
+    const Eigen::Index n = std::min(per, cols - c), m = kk * n;
+    const double *alpha = own_alpha, *dalpha = own_dalpha, *psi = own_psi, *log_x = own_log_x;
+    const double *alpha0 = own_alpha0, *psi0 = own_psi0;
     if (kept != nullptr) {
-      alpha = &kept->alpha[kk * i];
-      dalpha = &kept->dalpha[kk * i];
-      alpha0 = kept->alpha0[i];
+      alpha = &kept->alpha[kk * c];
+      dalpha = &kept->dalpha[kk * c];
+      psi = &kept->psi[kk * c];
+      log_x = &kept->log_x[kk * c];
+      alpha0 = &kept->alpha0[c];
+      psi0 = &kept->psi0[c];
     } else {
-      alpha0 = ColumnConcentrations(z.col(i).data(), kk, column_alpha, column_dalpha);
-    }
-    const double wl = w_logp != nullptr ? static_cast<double>(w_logp[i * w_logp_stride]) : 0.0;
-    const double we =
-        w_entropy != nullptr ? static_cast<double>(w_entropy[i * w_entropy_stride]) : 0.0;
-    double psi0 = 0.0;
-    if (w_logp != nullptr) psi0 = kept != nullptr ? kept->psi0[i] : Digamma(alpha0);
-    const double common = w_entropy != nullptr ? (alpha0 - double(kk)) * Trigamma(alpha0) : 0.0;
-    for (Eigen::Index k = 0; k < kk; ++k) {
-      double d = 0.0;
-      // dlogp/dalpha_k = psi(alpha_0) - psi(alpha_k) + log x_k
+      ChunkConcentrations(z, c, n, own_alpha, own_dalpha, own_alpha0);
       if (w_logp != nullptr) {
-        const double psi = kept != nullptr ? kept->psi[kk * i + k] : Digamma(alpha[k]);
-        const double log_x =
-            kept != nullptr ? kept->log_x[kk * i + k] : std::log(static_cast<double>(x(k, i)));
-        d += wl * (psi0 - psi + log_x);
+        special::Digamma(own_alpha, m, own_psi);
+        special::Digamma(own_alpha0, n, own_psi0);
+        GatherColumns(x, c, n, own_log_x);
+        special::Log(own_log_x, m, own_log_x);
       }
-      // dH/dalpha_k = (alpha_0 - K) psi'(alpha_0) - (alpha_k - 1) psi'(alpha_k)
-      if (w_entropy != nullptr) d += we * (common - (alpha[k] - 1.0) * Trigamma(alpha[k]));
-      // dalpha_k/dz_k = sigmoid(z_k)
-      (*dz)(k, i) = static_cast<Scalar>(d * dalpha[k]);
+    }
+    if (w_entropy != nullptr) {
+      special::Trigamma(alpha, m, trigamma);
+      special::Trigamma(alpha0, n, trigamma0);
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index col = c + i;
+      const double wl = w_logp != nullptr ? static_cast<double>(w_logp[col * w_logp_stride]) : 0.0;
+      const double we =
+          w_entropy != nullptr ? static_cast<double>(w_entropy[col * w_entropy_stride]) : 0.0;
+      const double common = w_entropy != nullptr ? (alpha0[i] - double(kk)) * trigamma0[i] : 0.0;
+      for (Eigen::Index k = 0; k < kk; ++k) {
+        const Eigen::Index j = kk * i + k;
+        double d = 0.0;
+        // dlogp/dalpha_k = psi(alpha_0) - psi(alpha_k) + log x_k
+        if (w_logp != nullptr) d += wl * (psi0[i] - psi[j] + log_x[j]);
+        // dH/dalpha_k = (alpha_0 - K) psi'(alpha_0) - (alpha_k - 1) psi'(alpha_k)
+        if (w_entropy != nullptr) d += we * (common - (alpha[j] - 1.0) * trigamma[j]);
+        // dalpha_k/dz_k = sigmoid(z_k)
+        (*dz)(k, col) = static_cast<Scalar>(d * dalpha[j]);
+      }
     }
   }
 }

@@ -65,7 +65,8 @@ struct DirichletTerms {
 // head z (K x B). Sampling draws Gamma variates in double (in log space for alpha < 1, so tiny
 // concentrations do not underflow to an all-zero draw), normalises, clamps each component to at
 // least 1e-6 and renormalises, so a float32 sample never holds an exact 0 and log x stays finite.
-// Special functions are Boost.Math's digamma/trigamma and lgamma_r (thread-safe), in double.
+// lgamma, digamma and trigamma are evaluated in double, eight arguments at a time
+// (nn/special_functions.h).
 template <typename Scalar>
 class Dirichlet {
  public:

@@ -1,6 +1,7 @@
 uavmec_add_test(nn_test
-  SOURCES mlp_test.cc distributions_test.cc optimizer_test.cc normalizer_test.cc
-  LIBS uavmec_nn)
+  SOURCES mlp_test.cc distributions_test.cc special_functions_test.cc optimizer_test.cc
+          normalizer_test.cc
+  LIBS uavmec_nn Boost::boost)
 
 if(UAVMEC_BUILD_BENCHMARKS)
   add_executable(uavmec_bench_nn nn_bench.cc)
@@ -17,8 +18,8 @@ else()
   set(NN_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../../common/nn)
   uavmec_add_test(nn_no_malloc_test
     SOURCES no_malloc_test.cc ${NN_SRC}/init.cc ${NN_SRC}/mlp.cc ${NN_SRC}/optimizer.cc
-            ${NN_SRC}/distributions.cc ${NN_SRC}/normalizer.cc
-    LIBS Eigen3::Eigen Boost::boost uavmec_base)
+            ${NN_SRC}/distributions.cc ${NN_SRC}/special_functions.cc ${NN_SRC}/normalizer.cc
+    LIBS Eigen3::Eigen uavmec_base)
   target_include_directories(nn_no_malloc_test PRIVATE ${NN_SRC}/..)
   target_compile_definitions(nn_no_malloc_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(nn_no_malloc_test PRIVATE -UNDEBUG)
