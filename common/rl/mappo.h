@@ -39,6 +39,10 @@ class Mappo : public Algorithm {
   void Save(checkpoint::Checkpoint* ckpt) const override;
   void Restore(const checkpoint::Checkpoint& ckpt) override;
 
+  // The last round's central-critic inputs, raw: column (w R + r) T + s stacks every UAV's
+  // observation at slot s of replica r of joined world w (R replicas, T slots).
+  const Eigen::MatrixXf& joint_observations() const { return joint_obs_; }
+
  private:
   // Where an agent's batch column comes from in the joint batch.
   struct Source {

@@ -54,15 +54,47 @@ void ReplayBuffer::Save(checkpoint::ReplayState* out) const {
 }
 
 void ReplayBuffer::Load(const checkpoint::ReplayState& in, const std::string& what) {
-  const std::int64_t n = in.size();
+  // A checkpoint may come from another build or another hand: every rule a later Sample or
+  // Next relies on is checked, and the refusal names the rule.
+  auto refuse = [&](const std::string& why) {
+    throw std::invalid_argument("checkpoint: " + what + " replay buffer: " + why);
+  };
+  auto str = [](std::int64_t v) { return std::to_string(v); };
   if (in.obs_width() != obs_width_ || in.action_width() != action_width_ ||
-      in.reward_width() != reward_width_ || in.capacity() != capacity_ || n < 0 || n > capacity_ ||
-      in.next() < 0 || in.next() >= capacity_ || in.obs_size() != n * obs_width_ ||
-      in.action_size() != n * action_width_ || in.reward_size() != n * reward_width_ ||
-      static_cast<std::int64_t>(in.done().size()) != n) {
-    throw std::invalid_argument("checkpoint: " + what +
-                                " replay buffer does not fit this config (widths, capacity or "
-                                "sizes differ)");
+      in.reward_width() != reward_width_) {
+    refuse("widths (obs, action, reward) " + str(in.obs_width()) + ", " + str(in.action_width()) +
+           ", " + str(in.reward_width()) + " differ from this config's " + str(obs_width_) + ", " +
+           str(action_width_) + ", " + str(reward_width_));
+  }
+  if (in.capacity() != capacity_) {
+    refuse("capacity " + str(in.capacity()) + " differs from ddpg.replay_capacity " +
+           str(capacity_));
+  }
+  const std::int64_t n = in.size();
+  if (n < 0 || n > capacity_) refuse("size " + str(n) + " outside [0, capacity]");
+  // While the ring fills, the write position is its end; once full it is the oldest entry.
+  if (n < capacity_ ? in.next() != n : (in.next() < 0 || in.next() >= capacity_)) {
+    refuse("next " + str(in.next()) + " is not a write position for size " + str(n) +
+           " (the size itself while filling, in [0, capacity) once full)");
+  }
+  if (in.added() < n) refuse("added " + str(in.added()) + " below size " + str(n));
+  if (in.obs_size() != n * obs_width_) refuse("obs holds " + str(in.obs_size()) + " values");
+  if (in.action_size() != n * action_width_) {
+    refuse("action holds " + str(in.action_size()) + " values");
+  }
+  if (in.reward_size() != n * reward_width_) {
+    refuse("reward holds " + str(in.reward_size()) + " values");
+  }
+  if (static_cast<std::int64_t>(in.done().size()) != n) {
+    refuse("done holds " + str(static_cast<std::int64_t>(in.done().size())) + " flags");
+  }
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (in.done()[i] != 0 && in.done()[i] != 1) refuse("done[" + str(i) + "] is neither 0 nor 1");
+  }
+  // The newest transition ends an episode (whole episodes are appended): were it not, a draw of
+  // it would read a successor that was never written.
+  if (n > 0 && in.done()[(in.next() + capacity_ - 1) % capacity_] != 1) {
+    refuse("the newest transition does not end an episode");
   }
   obs_.assign(in.obs().begin(), in.obs().end());
   action_.assign(in.action().begin(), in.action().end());

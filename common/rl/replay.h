@@ -40,7 +40,9 @@ class ReplayBuffer {
   std::int64_t Next(std::int64_t i) const { return (i + 1) % capacity_; }
 
   void Save(checkpoint::ReplayState* out) const;
-  // Throws std::invalid_argument naming `what` if the stored widths, capacity or sizes differ.
+  // Throws std::invalid_argument naming `what` and the rule broken: widths, capacity, size, the
+  // write position, the value counts, done flags other than 0 / 1, or a newest transition that
+  // does not end an episode (its successor would be read unwritten).
   void Load(const checkpoint::ReplayState& in, const std::string& what);
 
  private:

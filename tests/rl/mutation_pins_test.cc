@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "rl/actor.h"
 #include "rl/expert_buffer.h"
 #include "rl/gail.h"
+#include "rl/mappo.h"
 #include "rl/metrics.h"
 #include "rl/ppo.h"
 #include "rl_test_util.h"
@@ -174,6 +176,33 @@ TEST(PpoUpdate, TargetKlStopsAPolicyPastOnePointFiveTimesTheTarget) {
   ASSERT_GT(e2, 0);
   EXPECT_EQ(flight_epochs(most / 1.2, 3, nullptr), 3.0);
   EXPECT_LT(flight_epochs(most / 1.6, 3, nullptr), 3.0);
+}
+
+// The limit applies to the epoch's mean over its minibatches, not to their sum: with four
+// minibatches, a target whose 1.5x is twice the first epoch's mean KL M (half its sum 4M) lets
+// the second epoch run for both policies.
+TEST(PpoUpdate, TargetKlLimitsTheEpochMeanOverMinibatchesNotTheirSum) {
+  auto run = [](double target_kl, int epochs, PpoStats* stats) {
+    config::RunConfig cfg = SmallConfig("ppo { minibatches: 4 }");
+    cfg.mutable_ppo()->set_epochs(epochs);
+    cfg.mutable_ppo()->set_target_kl(target_kl);
+    const Trajectory t = UavZeroBatch(cfg);
+    PpoAgent agent = MakeAgent(cfg);
+    agent.BeginUpdate({&t}, stats);
+    agent.EstimateValues();
+    agent.ComputeAdvantages(stats);
+    agent.Epochs(stats);
+  };
+  PpoStats first;
+  run(0, 1, &first);  // one epoch, no limit: approx_kl_* is that epoch's mean over 4 steps
+  ASSERT_EQ(first.flight_epochs, 1.0);
+  ASSERT_GT(first.approx_kl_flight, 0);
+  ASSERT_GT(first.approx_kl_alloc, 0);
+  PpoStats flight, alloc;
+  run(2 * first.approx_kl_flight / 1.5, 2, &flight);
+  run(2 * first.approx_kl_alloc / 1.5, 2, &alloc);
+  EXPECT_EQ(flight.flight_epochs, 2.0);
+  EXPECT_EQ(alloc.alloc_epochs, 2.0);
 }
 
 // The allocation policy's entropy bonus c H (Dirichlet entropy) widens it: with c = 1000 it
@@ -338,6 +367,38 @@ TEST(DdpgUpdate, TerminalTransitionsDoNotBootstrapFromTheTargetCritic) {
   }
 }
 
+// DDPG's and MADDPG's critic target is reward_scale x r + gamma Q'. Every reward doubled with
+// the scale halved (both exact in binary) must train the same networks bit for bit; a target
+// that left the scale out would see twice the rewards.
+TEST(OffPolicyTargets, RewardScaleMultipliesEveryRewardInTheTarget) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    const config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("exploration { warmup_transitions: 0 } "
+                    "ddpg { minibatch: 8 maddpg_minibatch: 8 gradient_steps_ratio: 0.25 "
+                    "reward_scale: 1 }"),
+        algo);
+    config::RunConfig halved = cfg;
+    halved.mutable_ddpg()->set_reward_scale(0.5);
+    LearnerCore plain(cfg), doubled(halved);
+    std::vector<Trajectory> batch = Rollout(plain, 0);
+    for (const Trajectory& t : batch) plain.AddTrajectory(t);
+    for (Trajectory& t : batch) {
+      for (float& r : t.reward) r *= 2.0f;
+      doubled.AddTrajectory(t);
+    }
+    const std::vector<UpdateStats> stats = plain.UpdateReady();
+    ASSERT_FALSE(stats.empty()) << algo;
+    ASSERT_FALSE(doubled.UpdateReady().empty()) << algo;
+    ASSERT_GT(stats[0].Get("gradient_steps"), 0) << algo;
+    const checkpoint::Checkpoint a = plain.ToCheckpoint(), b = doubled.ToCheckpoint();
+    for (int agent = 0; agent < a.agents_size(); ++agent) {
+      for (const char* name : {"critic", "flight", "alloc"}) {
+        EXPECT_EQ(Params(a, agent, name), Params(b, agent, name)) << algo << " " << name;
+      }
+    }
+  }
+}
+
 // MADDPG's critic a regresses on UAV a's own reward: changing UAV 1's rewards changes agent 1's
 // critic and leaves agent 0's networks exactly as they were. One gradient step (0.05 x 12
 // transitions rounds to 1): from a second step on, agent 0's target would see agent 1's target
@@ -395,6 +456,38 @@ TEST(MappoUpdate, EachAgentsAdvantagesUseItsOwnCriticHead) {
   EXPECT_NE(Params(a, 0, "flight"), Params(b, 0, "flight"));
   for (const char* name : {"flight", "alloc"}) {
     EXPECT_EQ(Params(a, 1, name), Params(b, 1, name)) << name;
+  }
+}
+
+// The central critic's input column for slot s of replica r stacks each UAV's observation of
+// that very slot and replica. A trajectory stores its columns slot-major (slot s, replica r at
+// s R + r); two replicas make a replica-major reading land elsewhere.
+TEST(MappoUpdate, JointObservationsStackEachUavsSlotAndReplica) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig(), "mappo");
+  ASSERT_GE(cfg.run().replicas(), 2);
+  const AgentLayout layout = AgentLayout::FromConfig(cfg);
+  Mappo mappo(cfg, layout);
+  LearnerCore core(cfg);
+  const std::vector<Trajectory> batch = Rollout(core, 0);
+  Round round;
+  round.progress = {0, cfg.run().episodes()};
+  for (const Trajectory& t : batch) round.batches.push_back({t.uav, {&t}});
+  mappo.Update(round, [](int count, const std::function<void(int)>& task) {
+    for (int i = 0; i < count; ++i) task(i);
+  });
+  const Eigen::MatrixXf& joint = mappo.joint_observations();
+  const int od = layout.obs_dim, replicas = cfg.run().replicas(), slots = batch[0].slots;
+  ASSERT_EQ(joint.cols(), replicas * slots);
+  ASSERT_EQ(joint.rows(), layout.num_uavs * od);
+  for (const Trajectory& t : batch) {
+    for (int r = 0; r < replicas; ++r) {
+      for (int s = 0; s < slots; ++s) {
+        for (int i = 0; i < od; ++i) {
+          ASSERT_EQ(joint(t.uav * od + i, r * slots + s), t.obs[(s * replicas + r) * od + i])
+              << "UAV " << t.uav << " replica " << r << " slot " << s;
+        }
+      }
+    }
   }
 }
 

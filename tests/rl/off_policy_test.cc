@@ -163,6 +163,69 @@ TEST(OffPolicy, ReplayRingWrapsAndKeepsEachSuccessor) {
   EXPECT_THROW(smaller.Load(state, "test"), std::invalid_argument);
 }
 
+// Every rule of a checkpointed replay state, broken one at a time on a valid state, is refused
+// with an error naming it; the valid states (filling and full) load.
+TEST(OffPolicy, ReplayCheckpointRefusesEachBrokenRuleByName) {
+  auto filled = [](int transitions) {
+    ReplayBuffer rb(1, 2, 1, 6);
+    for (int i = 0; i < transitions; ++i) {
+      const float v[2] = {static_cast<float>(i), 0.5f};
+      rb.Append(v, v, v, i % 2 == 1);  // episodes of two slots
+    }
+    checkpoint::ReplayState state;
+    rb.Save(&state);
+    return state;
+  };
+  struct Case {
+    const char* name;
+    int transitions;  // 4: filling (size 4, next 4); 8: full (size 6, next 2)
+    void (*breaks)(checkpoint::ReplayState*);
+    const char* named;
+  };
+  const Case cases[] = {
+      {"obs width", 4, [](checkpoint::ReplayState* s) { s->set_obs_width(2); }, "widths"},
+      {"capacity", 4, [](checkpoint::ReplayState* s) { s->set_capacity(5); }, "capacity 5"},
+      {"negative size", 4, [](checkpoint::ReplayState* s) { s->set_size(-1); }, "size -1"},
+      {"size above capacity", 8, [](checkpoint::ReplayState* s) { s->set_size(7); }, "size 7"},
+      {"next off the end while filling", 4, [](checkpoint::ReplayState* s) { s->set_next(3); },
+       "next 3"},
+      {"next at capacity when full", 8, [](checkpoint::ReplayState* s) { s->set_next(6); },
+       "next 6"},
+      {"negative next when full", 8, [](checkpoint::ReplayState* s) { s->set_next(-1); },
+       "next -1"},
+      {"added below size", 8, [](checkpoint::ReplayState* s) { s->set_added(5); }, "added 5"},
+      {"obs count", 4, [](checkpoint::ReplayState* s) { s->add_obs(1); }, "obs holds 5"},
+      {"action count", 4, [](checkpoint::ReplayState* s) { s->mutable_action()->RemoveLast(); },
+       "action holds 7"},
+      {"reward count", 4, [](checkpoint::ReplayState* s) { s->add_reward(1); }, "reward holds 5"},
+      {"done count", 4, [](checkpoint::ReplayState* s) { s->mutable_done()->push_back(1); },
+       "done holds 5"},
+      {"done flag not 0 or 1", 4, [](checkpoint::ReplayState* s) { (*s->mutable_done())[0] = 2; },
+       "done[0]"},
+      {"newest not an episode end (filling)", 4,
+       [](checkpoint::ReplayState* s) { (*s->mutable_done())[3] = 0; }, "newest transition"},
+      {"newest not an episode end (full)", 8,
+       [](checkpoint::ReplayState* s) { (*s->mutable_done())[1] = 0; }, "newest transition"},
+  };
+  for (int transitions : {4, 8}) {
+    ReplayBuffer ok(1, 2, 1, 6);
+    EXPECT_NO_THROW(ok.Load(filled(transitions), "DDPG UAV 0")) << transitions;
+  }
+  for (const Case& c : cases) {
+    checkpoint::ReplayState state = filled(c.transitions);
+    c.breaks(&state);
+    ReplayBuffer rb(1, 2, 1, 6);
+    try {
+      rb.Load(state, "DDPG UAV 0");
+      ADD_FAILURE() << c.name << ": accepted";
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("DDPG UAV 0 replay buffer"), std::string::npos) << c.name << ": " << what;
+      EXPECT_NE(what.find(c.named), std::string::npos) << c.name << ": " << what;
+    }
+  }
+}
+
 TEST(OffPolicy, ExplorationScheduleByHand) {
   // E = 16, T = 30, one group: 480 transitions a version.
   config::RunConfig cfg = SmallConfig(

@@ -3,6 +3,7 @@
 // are summed per replica from the slot-major rewards, and a run name is 1 to 64 characters.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -46,11 +47,13 @@ TEST(TrajectoryEdges, FallbackSlotsAreCappedAtTheTrajectorysSteps) {
 // Dirichlet sample): off by 5e-4 it is taken, off by 0.01 or 0.05 it is refused, naming a2.
 TEST(TrajectoryEdges, AllocationsMustSumToOneWithin1e3) {
   const RunDims dims = SmallDims();
-  for (const double off : {5e-4, 1e-2, 5e-2}) {
+  // Above and below 1: a point whose mass falls short is as far off the simplex as one over it.
+  for (const double off : {5e-4, -5e-4, 1e-2, -1e-2, 5e-2, -5e-2}) {
     TrajectoryData data(dims);
+    ASSERT_GT(data.a2[dims.alloc_dim], 0.1f);
     data.a2[dims.alloc_dim] += static_cast<float>(off);  // step 1's first component
     const SampleCheck c = CheckTrajectory(data.sample, dims);
-    if (off < 1e-3) {
+    if (std::abs(off) < 1e-3) {
       EXPECT_TRUE(c.ok()) << off << ": " << c.message();
     } else {
       EXPECT_EQ(c.cause(), RejectCause::kRange) << off;
