@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "rl/ppo_util.h"
+
 namespace uavmec::rl {
 
 Dppoil::Dppoil(const config::RunConfig& config, const AgentLayout& layout) : Ppo(config, layout) {
@@ -70,9 +72,8 @@ void Dppoil::ShapeRewards(int agent_index, PpoAgent& agent, const TrainingProgre
   GailDiscriminator& disc = *discriminators_[agent_index];
   const ExpertBuffer& expert = *expert_[agent_index];
   if (config_.network().anneal_learning_rate()) {
-    const double left =
-        1.0 - static_cast<double>(progress.episodes) / static_cast<double>(progress.total_episodes);
-    disc.SetLearningRate(config_.network().learning_rate() * std::max(left, 0.0));
+    disc.SetLearningRate(
+        AnnealedLearningRate(config_.network(), progress.episodes, progress.total_episodes));
   }
   DiscriminatorFigures d;
   double alpha = 0, intrinsic = 0;

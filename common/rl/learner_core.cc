@@ -322,9 +322,15 @@ void LearnerCore::Restore(const checkpoint::Checkpoint& c) {
       }
     }
   }
+  // A refused checkpoint changes nothing: the algorithms check as they copy, agent by agent, so
+  // a throwaway algorithm of this config takes the checkpoint first, and this one only after it
+  // succeeded (a restore briefly holds the checkpoint's state twice, replay buffers included).
+  MakeAlgorithm(config_, layout_)->Restore(c);
+  Rng rng = rng_;
+  LoadRng(c.rng_state(), &rng, "learner");
   algorithm_->Restore(c);
+  rng_ = rng;
   for (int a = 0; a < layout_.num_agents(); ++a) versions_[a] = c.agents(a).version();
-  LoadRng(c.rng_state(), &rng_, "learner");
   episodes_ = c.counters().episodes();
   uav_episodes_ = episodes_ * layout_.num_uavs;
   env_steps_ = c.counters().env_steps();

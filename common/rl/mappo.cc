@@ -101,9 +101,8 @@ std::vector<UpdateStats> Mappo::Update(const Round& round, const ParallelFor& pa
     throw std::logic_error("MAPPO: a round must update every agent");
   }
   if (config_.network().anneal_learning_rate()) {
-    const double left = 1.0 - static_cast<double>(round.progress.episodes) /
-                                  static_cast<double>(round.progress.total_episodes);
-    const double lr = config_.network().learning_rate() * std::max(left, 0.0);
+    const double lr = AnnealedLearningRate(config_.network(), round.progress.episodes,
+                                           round.progress.total_episodes);
     for (auto& agent : agents_) agent->SetLearningRate(lr);
     critic_adam_.set_lr(lr);
   }

@@ -310,9 +310,8 @@ Ppo::Ppo(const config::RunConfig& config, const AgentLayout& layout)
 
 void Ppo::ScheduleLearningRate(PpoAgent& agent, const TrainingProgress& progress) const {
   if (!config_.network().anneal_learning_rate()) return;
-  const double left =
-      1.0 - static_cast<double>(progress.episodes) / static_cast<double>(progress.total_episodes);
-  agent.SetLearningRate(config_.network().learning_rate() * std::max(left, 0.0));
+  agent.SetLearningRate(
+      AnnealedLearningRate(config_.network(), progress.episodes, progress.total_episodes));
 }
 
 std::vector<UpdateStats> Ppo::Update(const Round& round, const ParallelFor& parallel) {

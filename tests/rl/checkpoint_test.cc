@@ -186,6 +186,55 @@ TEST_F(CheckpointTest, MismatchedCheckpointsAreRefusedByName) {
   }
 }
 
+// Each structural rule of a checkpoint, broken in turn on a valid PPO checkpoint, is refused
+// with an error naming it, and the refused restore leaves the core as it was (everything is
+// checked before anything is copied).
+TEST(CheckpointRules, EachBrokenRuleIsRefusedByNameAndChangesNothing) {
+  using C = checkpoint::Checkpoint;
+  LearnerCore trained(WithAlgorithm(SmallConfig(), "ppo"));
+  Round(trained, 0);
+  const C valid = trained.ToCheckpoint();
+  struct Case {
+    const char* name;
+    void (*breaks)(C*);
+    const char* named;
+  };
+  const Case cases[] = {
+      {"algorithm", [](C* c) { c->set_algo("ddpg"); }, "algorithm is 'ddpg'"},
+      {"agent count", [](C* c) { c->mutable_agents()->RemoveLast(); }, "holds 3 agents"},
+      {"agents at different versions in sync mode",
+       [](C* c) { c->mutable_agents(1)->set_version(c->agents(0).version() + 1); },
+       "different versions"},
+      {"network count", [](C* c) { c->mutable_agents(0)->mutable_networks()->RemoveLast(); },
+       "agent 0 has 2 networks, expected 3"},
+      {"network name", [](C* c) { c->mutable_agents(1)->mutable_networks(0)->set_name("critic"); },
+       "is 'critic', expected 'flight'"},
+      {"optimiser moments",
+       [](C* c) { c->mutable_agents(0)->mutable_networks(2)->mutable_adam()->add_m(0); },
+       "optimiser state has"},
+      {"observation normaliser width",
+       [](C* c) { c->mutable_agents(3)->mutable_obs_stats()->add_mean(0); }, "dimensions"},
+      {"RNG words", [](C* c) { c->mutable_agents(0)->add_rng_state(1); }, "RNG state has 5 words"},
+  };
+  for (const Case& k : cases) {
+    C broken = valid;
+    k.breaks(&broken);
+    LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
+    Round(core, 0);
+    Round(core, 1);  // a state of its own, unlike `valid`
+    const std::string before = core.ToCheckpoint().SerializeAsString();
+    try {
+      core.Restore(broken);
+      ADD_FAILURE() << k.name << ": accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(k.named), std::string::npos)
+          << k.name << ": " << e.what();
+    }
+    EXPECT_TRUE(core.ToCheckpoint().SerializeAsString() == before)
+        << k.name << ": changed the core";
+  }
+}
+
 TEST_F(CheckpointTest, AFailedWriteLeavesThePreviousCheckpointIntact) {
   LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   WriteCheckpointFile(path_, core.ToCheckpoint());

@@ -2,6 +2,8 @@
 // expert buffer's fill limit as the core reports it, and the fallback-slot count, each by values.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -121,6 +123,40 @@ TEST(LearnerCoreExpert, RefusesPastTheFillAsExpertOverflowAndKeepsThePartThatFit
   EXPECT_EQ(c.agents(0).expert().size(), 3);
   EXPECT_EQ(c.agents(0).expert().obs(0), 10.0f);
   EXPECT_EQ(c.agents(1).expert().size(), 0);
+}
+
+// Expert pairs of a UAV outside the run or of another shape are dropped whole, each counted under
+// its cause, and the buffers keep nothing of them.
+TEST(LearnerCoreExpert, AForeignUavOrShapeIsDroppedByCause) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "dppoil"));
+  const int uavs = config::ToSimParams(core.config()).num_uavs;
+  struct Case {
+    const char* name;
+    void (*breaks)(ExpertSamples*, int uavs);
+    const char* cause;
+  };
+  const Case cases[] = {
+      {"UAV past the last", [](ExpertSamples* s, int n) { s->uav = n; }, "expert_uav"},
+      {"negative UAV", [](ExpertSamples* s, int) { s->uav = -1; }, "expert_uav"},
+      {"obs_dim", [](ExpertSamples* s, int) { s->obs_dim += 1; }, "expert_dims"},
+      {"alloc_dim", [](ExpertSamples* s, int) { s->alloc_dim -= 1; }, "expert_dims"},
+      {"flight_dim", [](ExpertSamples* s, int) { s->flight_dim = 3; }, "expert_dims"},
+      {"obs values", [](ExpertSamples* s, int) { s->obs.pop_back(); }, "expert_dims"},
+      {"flight values", [](ExpertSamples* s, int) { s->flight.push_back(0); }, "expert_dims"},
+      {"alloc values", [](ExpertSamples* s, int) { s->alloc.pop_back(); }, "expert_dims"},
+      {"count", [](ExpertSamples* s, int) { s->count += 1; }, "expert_dims"},
+  };
+  std::map<std::string, std::int64_t> expected;
+  for (const Case& c : cases) {
+    ExpertSamples s = Expert(core, 1, 0, 3);
+    c.breaks(&s, uavs);
+    EXPECT_EQ(core.AddExpertSamples(s), c.cause) << c.name;
+    ++expected[c.cause];
+    EXPECT_EQ(core.drops().at(c.cause), expected[c.cause]) << c.name;
+    EXPECT_EQ(core.expert_fill().samples, 0) << c.name;
+  }
+  EXPECT_EQ(core.AddExpertSamples(Expert(core, uavs - 1, 0, 3)), "");
+  EXPECT_EQ(core.expert_fill().samples, 3);
 }
 
 TEST(LearnerCoreExpert, CheckpointKeepsTheExpertBuffer) {

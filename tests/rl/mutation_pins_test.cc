@@ -21,6 +21,7 @@
 #include "rl/mappo.h"
 #include "rl/metrics.h"
 #include "rl/ppo.h"
+#include "rl/ppo_util.h"
 #include "rl_test_util.h"
 
 namespace uavmec::rl {
@@ -488,6 +489,63 @@ TEST(MappoUpdate, JointObservationsStackEachUavsSlotAndReplica) {
         }
       }
     }
+  }
+}
+
+// network.anneal_learning_rate's schedule by value: lr (1 - e / total), floored at 0.
+TEST(LearningRateAnnealing, ScheduleByHand) {
+  config::Network n;
+  n.set_learning_rate(4e-4);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 0, 40), 4e-4);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 10, 40), 3e-4);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 40, 40), 0.0);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 50, 40), 0.0);
+}
+
+// ...and applied to every network a PPO-family update steps. Two rounds of one Adam step each
+// (1 epoch, 1 minibatch) over run.episodes 4: the second round starts at 2 of 4 episodes, so
+// annealing halves its learning rate, and Adam's step lr m / (sqrt(v) + eps) with it; the first
+// round (0 of 4) is the same with or without.
+TEST(LearningRateAnnealing, HalvesEveryStepHalfwayThroughTheRun) {
+  auto all_params = [](const checkpoint::Checkpoint& c) {
+    std::vector<std::vector<float>> out;
+    for (const auto& a : c.agents()) {
+      for (const auto& n : a.networks()) out.emplace_back(n.params().begin(), n.params().end());
+    }
+    for (const auto& n : c.algorithm_state().networks()) {
+      out.emplace_back(n.params().begin(), n.params().end());
+    }
+    return out;
+  };
+  for (const char* algo : {"ppo", "dppoil", "mappo"}) {
+    auto train = [&](bool anneal, checkpoint::Checkpoint* after_first) {
+      config::RunConfig cfg = WithAlgorithm(
+          SmallConfig("run { episodes: 4 } ppo { epochs: 1 minibatches: 1 target_kl: 0 }"), algo);
+      cfg.mutable_network()->set_anneal_learning_rate(anneal);
+      LearnerCore core(cfg);
+      if (std::string(algo) == "dppoil") testing::FillExpert(core);
+      EXPECT_FALSE(testing::Round(core, 0).empty()) << algo;
+      *after_first = core.ToCheckpoint();
+      EXPECT_FALSE(testing::Round(core, 1).empty()) << algo;
+      return core.ToCheckpoint();
+    };
+    checkpoint::Checkpoint plain_first, annealed_first;
+    const auto plain = all_params(train(false, &plain_first));
+    const auto annealed = all_params(train(true, &annealed_first));
+    const auto start = all_params(plain_first);
+    ASSERT_EQ(start, all_params(annealed_first)) << algo << ": the first round differs";
+    ASSERT_EQ(plain.size(), annealed.size());
+    int compared = 0;
+    for (std::size_t k = 0; k < plain.size(); ++k) {
+      for (std::size_t i = 0; i < plain[k].size(); ++i) {
+        const double full = double(plain[k][i]) - start[k][i];
+        const double half = double(annealed[k][i]) - start[k][i];
+        if (std::abs(full) < 1e-5) continue;  // below float resolution of the ratio
+        EXPECT_NEAR(half / full, 0.5, 0.02) << algo << " network " << k << " parameter " << i;
+        ++compared;
+      }
+    }
+    EXPECT_GT(compared, 100) << algo;
   }
 }
 
