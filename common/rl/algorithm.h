@@ -61,6 +61,13 @@ struct TrainingProgress {
   std::int64_t total_episodes = 0;  // run.episodes
 };
 
+// network.anneal_learning_rate's schedule for a learning rate `base`: base x (1 - episodes /
+// total) at this round, floored at 0 (docs/model.md). Every learner that anneals uses it.
+inline double AnnealedLearningRate(double base, const TrainingProgress& p) {
+  const double left = 1.0 - static_cast<double>(p.episodes) / static_cast<double>(p.total_episodes);
+  return base * (left > 0.0 ? left : 0.0);
+}
+
 // The trajectories of one update round: for each agent that updates, its batch in the core's
 // fixed order. Every pointer stays valid until Update returns.
 struct Round {

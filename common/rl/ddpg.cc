@@ -103,6 +103,9 @@ UpdateStats Ddpg::Train(int agent, const std::vector<const Trajectory*>& batch) 
 
 std::vector<UpdateStats> Ddpg::Update(const Round& round, const ParallelFor& parallel) {
   std::vector<UpdateStats> out(round.batches.size());
+  for (const Round::Batch& b : round.batches) {
+    learners_[b.agent]->ScheduleLearningRates(config_, round.progress);
+  }
   parallel(static_cast<int>(round.batches.size()),
            [&](int i) { out[i] = Train(round.batches[i].agent, round.batches[i].trajectories); });
   return out;

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "rl/ppo_util.h"
-
 namespace uavmec::rl {
 
 Dppoil::Dppoil(const config::RunConfig& config, const AgentLayout& layout) : Ppo(config, layout) {
@@ -72,8 +70,7 @@ void Dppoil::ShapeRewards(int agent_index, PpoAgent& agent, const TrainingProgre
   GailDiscriminator& disc = *discriminators_[agent_index];
   const ExpertBuffer& expert = *expert_[agent_index];
   if (config_.network().anneal_learning_rate()) {
-    disc.SetLearningRate(
-        AnnealedLearningRate(config_.network(), progress.episodes, progress.total_episodes));
+    disc.SetLearningRate(AnnealedLearningRate(config_.network().learning_rate(), progress));
   }
   DiscriminatorFigures d;
   double alpha = 0, intrinsic = 0;

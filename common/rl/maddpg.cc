@@ -44,6 +44,7 @@ std::vector<UpdateStats> Maddpg::Update(const Round& round, const ParallelFor& p
     throw std::logic_error("MADDPG: a round must update every agent");
   }
   const config::Ddpg& ddpg = config_.ddpg();
+  for (auto& learner : learners_) learner->ScheduleLearningRates(config_, round.progress);
   for (const Round::Batch& b : round.batches) {
     if (!config_.ppo().normalize_observations()) break;
     for (const Trajectory* t : b.trajectories) {

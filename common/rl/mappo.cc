@@ -101,8 +101,7 @@ std::vector<UpdateStats> Mappo::Update(const Round& round, const ParallelFor& pa
     throw std::logic_error("MAPPO: a round must update every agent");
   }
   if (config_.network().anneal_learning_rate()) {
-    const double lr = AnnealedLearningRate(config_.network(), round.progress.episodes,
-                                           round.progress.total_episodes);
+    const double lr = AnnealedLearningRate(config_.network().learning_rate(), round.progress);
     for (auto& agent : agents_) agent->SetLearningRate(lr);
     critic_adam_.set_lr(lr);
   }

@@ -71,10 +71,13 @@ DeterministicLearner::DeterministicLearner(const config::RunConfig& config, int 
   PolyakUpdate(critic_, 1.0, &target_critic_);
 }
 
-void DeterministicLearner::SetLearningRates(double actor_lr, double critic_lr) {
+void DeterministicLearner::ScheduleLearningRates(const config::RunConfig& config,
+                                                 const TrainingProgress& progress) {
+  if (!config.network().anneal_learning_rate()) return;
+  const double actor_lr = AnnealedLearningRate(config.ddpg().actor_learning_rate(), progress);
   flight_adam_.set_lr(actor_lr);
   alloc_adam_.set_lr(actor_lr);
-  critic_adam_.set_lr(critic_lr);
+  critic_adam_.set_lr(AnnealedLearningRate(config.ddpg().critic_learning_rate(), progress));
 }
 
 void DeterministicLearner::ActTarget(const Eigen::MatrixXf& obs_n, Eigen::MatrixXf* action) {

@@ -79,7 +79,9 @@ class DeterministicLearner {
   // Networks, observation normaliser and RNG into / out of one checkpoint agent.
   void Save(checkpoint::Agent* out);
   void Restore(const checkpoint::Agent& in, const std::string& who);
-  void SetLearningRates(double actor_lr, double critic_lr);
+  // network.anneal_learning_rate: ddpg.actor_learning_rate and ddpg.critic_learning_rate on the
+  // schedule every annealing learner follows (AnnealedLearningRate); a no-op when it is off.
+  void ScheduleLearningRates(const config::RunConfig& config, const TrainingProgress& progress);
 
  private:
   config::RunConfig config_;

@@ -310,8 +310,7 @@ Ppo::Ppo(const config::RunConfig& config, const AgentLayout& layout)
 
 void Ppo::ScheduleLearningRate(PpoAgent& agent, const TrainingProgress& progress) const {
   if (!config_.network().anneal_learning_rate()) return;
-  agent.SetLearningRate(
-      AnnealedLearningRate(config_.network(), progress.episodes, progress.total_episodes));
+  agent.SetLearningRate(AnnealedLearningRate(config_.network().learning_rate(), progress));
 }
 
 std::vector<UpdateStats> Ppo::Update(const Round& round, const ParallelFor& parallel) {

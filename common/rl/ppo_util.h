@@ -21,14 +21,6 @@ inline nn::AdamOptions AdamFrom(const config::Network& n) {
   return o;
 }
 
-// network.anneal_learning_rate's schedule: network.learning_rate x (1 - episodes / total), the
-// episodes those learned from before this round, floored at 0 (docs/model.md).
-inline double AnnealedLearningRate(const config::Network& n, std::int64_t episodes,
-                                   std::int64_t total) {
-  const double left = 1.0 - static_cast<double>(episodes) / static_cast<double>(total);
-  return n.learning_rate() * (left > 0.0 ? left : 0.0);
-}
-
 template <typename T>
 nn::Span<T> SpanOf(Eigen::Matrix<T, Eigen::Dynamic, 1>& v) {
   return {v.data(), static_cast<std::size_t>(v.size())};

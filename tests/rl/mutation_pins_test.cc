@@ -10,6 +10,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nn/distributions.h"
@@ -21,7 +22,6 @@
 #include "rl/mappo.h"
 #include "rl/metrics.h"
 #include "rl/ppo.h"
-#include "rl/ppo_util.h"
 #include "rl_test_util.h"
 
 namespace uavmec::rl {
@@ -494,33 +494,38 @@ TEST(MappoUpdate, JointObservationsStackEachUavsSlotAndReplica) {
 
 // network.anneal_learning_rate's schedule by value: lr (1 - e / total), floored at 0.
 TEST(LearningRateAnnealing, ScheduleByHand) {
-  config::Network n;
-  n.set_learning_rate(4e-4);
-  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 0, 40), 4e-4);
-  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 10, 40), 3e-4);
-  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 40, 40), 0.0);
-  EXPECT_DOUBLE_EQ(AnnealedLearningRate(n, 50, 40), 0.0);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(4e-4, {0, 40}), 4e-4);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(4e-4, {10, 40}), 3e-4);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(4e-4, {40, 40}), 0.0);
+  EXPECT_DOUBLE_EQ(AnnealedLearningRate(4e-4, {50, 40}), 0.0);
 }
 
-// ...and applied to every network a PPO-family update steps. Two rounds of one Adam step each
-// (1 epoch, 1 minibatch) over run.episodes 4: the second round starts at 2 of 4 episodes, so
-// annealing halves its learning rate, and Adam's step lr m / (sqrt(v) + eps) with it; the first
-// round (0 of 4) is the same with or without.
+// ...and applied to every network an update steps. Two rounds of one Adam step each (PPO
+// family: 1 epoch, 1 minibatch; DDPG / MADDPG: one gradient step a round) over run.episodes 4:
+// the second round starts at 2 of 4 episodes, so annealing halves its learning rates, and Adam's
+// step lr m / (sqrt(v) + eps) with them; the first round (0 of 4) is the same with or without.
+// Target networks follow their online ones by Polyak averaging, not by a learning rate.
 TEST(LearningRateAnnealing, HalvesEveryStepHalfwayThroughTheRun) {
+  using Named = std::vector<std::pair<std::string, std::vector<float>>>;
   auto all_params = [](const checkpoint::Checkpoint& c) {
-    std::vector<std::vector<float>> out;
+    Named out;
     for (const auto& a : c.agents()) {
-      for (const auto& n : a.networks()) out.emplace_back(n.params().begin(), n.params().end());
+      for (const auto& n : a.networks()) {
+        out.emplace_back(n.name(), std::vector<float>(n.params().begin(), n.params().end()));
+      }
     }
     for (const auto& n : c.algorithm_state().networks()) {
-      out.emplace_back(n.params().begin(), n.params().end());
+      out.emplace_back(n.name(), std::vector<float>(n.params().begin(), n.params().end()));
     }
     return out;
   };
-  for (const char* algo : {"ppo", "dppoil", "mappo"}) {
+  for (const char* algo : {"ppo", "dppoil", "mappo", "ddpg", "maddpg"}) {
     auto train = [&](bool anneal, checkpoint::Checkpoint* after_first) {
       config::RunConfig cfg = WithAlgorithm(
-          SmallConfig("run { episodes: 4 } ppo { epochs: 1 minibatches: 1 target_kl: 0 }"), algo);
+          SmallConfig("run { episodes: 4 } ppo { epochs: 1 minibatches: 1 target_kl: 0 } "
+                      "exploration { warmup_transitions: 0 } "
+                      "ddpg { minibatch: 8 maddpg_minibatch: 8 gradient_steps_ratio: 0.05 }"),
+          algo);
       cfg.mutable_network()->set_anneal_learning_rate(anneal);
       LearnerCore core(cfg);
       if (std::string(algo) == "dppoil") testing::FillExpert(core);
@@ -530,20 +535,28 @@ TEST(LearningRateAnnealing, HalvesEveryStepHalfwayThroughTheRun) {
       return core.ToCheckpoint();
     };
     checkpoint::Checkpoint plain_first, annealed_first;
-    const auto plain = all_params(train(false, &plain_first));
-    const auto annealed = all_params(train(true, &annealed_first));
-    const auto start = all_params(plain_first);
-    ASSERT_EQ(start, all_params(annealed_first)) << algo << ": the first round differs";
+    const Named plain = all_params(train(false, &plain_first));
+    const Named annealed = all_params(train(true, &annealed_first));
+    const Named start = all_params(plain_first);
+    ASSERT_TRUE(start == all_params(annealed_first)) << algo << ": the first round differs";
     ASSERT_EQ(plain.size(), annealed.size());
     int compared = 0;
     for (std::size_t k = 0; k < plain.size(); ++k) {
-      for (std::size_t i = 0; i < plain[k].size(); ++i) {
-        const double full = double(plain[k][i]) - start[k][i];
-        const double half = double(annealed[k][i]) - start[k][i];
+      const std::string& name = plain[k].first;
+      if (name.rfind("target", 0) == 0) continue;
+      std::vector<double> ratios;
+      for (std::size_t i = 0; i < plain[k].second.size(); ++i) {
+        const double full = double(plain[k].second[i]) - start[k].second[i];
+        const double half = double(annealed[k].second[i]) - start[k].second[i];
         if (std::abs(full) < 1e-5) continue;  // below float resolution of the ratio
-        EXPECT_NEAR(half / full, 0.5, 0.02) << algo << " network " << k << " parameter " << i;
-        ++compared;
+        ratios.push_back(half / full);
       }
+      ASSERT_GT(ratios.size(), 10u) << algo << " " << name;
+      // The median: an off-policy actor's second step also sees a critic that moved half as far,
+      // which bends single ratios by a few percent.
+      std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+      EXPECT_NEAR(ratios[ratios.size() / 2], 0.5, 0.03) << algo << " " << name;
+      compared += static_cast<int>(ratios.size());
     }
     EXPECT_GT(compared, 100) << algo;
   }
