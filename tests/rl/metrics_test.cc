@@ -71,6 +71,60 @@ TEST(Metrics, RowsEndWithDropsAndTheCoresFallbackSlots) {
   EXPECT_EQ(values[names.size() - 5], "3");
 }
 
+// Every run column holds its own figure: a row of distinct values, read back by the header's
+// names; E_total is E_move + E_comp.
+TEST(Metrics, EachRunColumnHoldsItsFigure) {
+  RoundMetrics m;
+  m.update = 3;
+  m.version = 4;
+  m.episodes = 96;
+  m.env_steps = 5760;
+  m.wall_s = 1.5;
+  m.episodes_per_s = 64;
+  m.episode_means.assign(kNumEpisodeFields, 0.0);
+  m.episode_means[kExtrinsicReturn] = 13000;
+  m.episode_means[kOffloads] = 470;
+  m.episode_means[kViolations] = 2;
+  m.episode_means[kFairnessTotal] = 390;
+  m.episode_means[kDelayTotal] = 420;
+  m.episode_means[kEnergyMove] = 90000;
+  m.episode_means[kEnergyComp] = 3500;
+  const std::string path =
+      ::testing::TempDir() + "/uavmec_metrics_columns_" + std::to_string(getpid()) + ".csv";
+  {
+    MetricsWriter writer(path, false, {});
+    writer.Write(m);
+  }
+  std::ifstream in(path);
+  std::string header, row;
+  ASSERT_TRUE(std::getline(in, header));
+  ASSERT_TRUE(std::getline(in, row));
+  std::remove(path.c_str());
+  const auto names = Fields(header), values = Fields(row);
+  ASSERT_EQ(values.size(), names.size());
+  auto at = [&](const std::string& name) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == name) return std::stod(values[i]);
+    }
+    ADD_FAILURE() << "no column " << name;
+    return std::nan("");
+  };
+  EXPECT_EQ(at("update"), 3);
+  EXPECT_EQ(at("version"), 4);
+  EXPECT_EQ(at("episodes"), 96);
+  EXPECT_EQ(at("env_steps"), 5760);
+  EXPECT_EQ(at("wall_s"), 1.5);
+  EXPECT_EQ(at("episodes_per_s"), 64);
+  EXPECT_EQ(at("return"), 13000);
+  EXPECT_EQ(at("offloads"), 470);
+  EXPECT_EQ(at("violations"), 2);
+  EXPECT_EQ(at("F_total"), 390);
+  EXPECT_EQ(at("T_total"), 420);
+  EXPECT_EQ(at("E_move"), 90000);
+  EXPECT_EQ(at("E_comp"), 3500);
+  EXPECT_EQ(at("E_total"), 93500);
+}
+
 // Async: two UAVs played batch 1 with version 0 while the learner was at 1 (lag 1), two with
 // version 1 (lag 0): mean 0.5, max 1, in the round's metrics and its row.
 TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {

@@ -62,6 +62,17 @@ TEST(TrajectoryEdges, AllocationsMustSumToOneWithin1e3) {
   }
 }
 
+// Every point of the sequence is checked, the last one too.
+TEST(TrajectoryEdges, TheLastAllocationPointIsCheckedToo) {
+  const RunDims dims = SmallDims();
+  TrajectoryData data(dims);
+  const std::size_t last = data.a2.size() - dims.alloc_dim;
+  data.a2[last] += 0.05f;
+  const SampleCheck c = CheckTrajectory(data.sample, dims);
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_NE(c.message().find("a2"), std::string::npos) << c.message();
+}
+
 // The learner recomputes each episode's extrinsic return from the rewards, which are slot-major
 // (slot t of replica r at t x replicas + r). Rewards 10 t + r over 4 slots and 3 replicas:
 // replica r's return is 10 (0 + 1 + 2 + 3) + 4 r = 60, 64, 68.
