@@ -16,6 +16,7 @@
 #include "base/clock.h"
 #include "config/config.h"
 #include "eval/json.h"
+#include "learner/fragment_sequence.h"
 #include "rl/checkpoint_io.h"
 #include "rl/metrics.h"
 #include "transport/convert.h"
@@ -35,25 +36,8 @@ using SenderKey = std::pair<std::uint32_t, std::uint32_t>;  // (group, uav)
 
 // How long a starting learner listens for another learner of the same run before it speaks.
 constexpr auto kOtherLearnerProbe = std::chrono::milliseconds(1500);
-// fragment_seqs remembered per sender: a worker re-sends its last batch or two when this
-// learner says it misses them, so a repeat is told apart by its seq, not by order.
-constexpr std::size_t kRecentSeqs = 32;
 // A learner that has not updated for this long publishes its current weights again.
 constexpr double kRepublishWeightsS = 2;
-
-// Duplicate and gap detection per sender. A restarted worker is a new DDS writer (it takes the
-// (group, uav) over once the old one is seen dead) and starts its fragment_seq again at 0.
-struct SenderState {
-  std::int64_t last_seq = -1;
-  std::deque<std::uint32_t> recent;
-  bool Seen(std::uint32_t seq) const {
-    return std::find(recent.begin(), recent.end(), seq) != recent.end();
-  }
-  void Remember(std::uint32_t seq) {
-    recent.push_back(seq);
-    if (recent.size() > kRecentSeqs) recent.pop_front();
-  }
-};
 
 // Random per process start, never 0 (0 reads as "none" in a zeroed sample).
 std::uint64_t NewIncarnation() {
@@ -270,7 +254,7 @@ class DdsLearner {
     j.EndObject().Key("senders").BeginArray();
     for (const auto& [key, st] : senders_) {
       j.BeginObject().Key("group").Int(key.first).Key("uav").Int(key.second);
-      j.Key("last_seq").Int(st.last_seq).Key("accepted").Int(accepted_by_sender_[key]);
+      j.Key("last_seq").Int(st.last()).Key("accepted").Int(accepted_by_sender_[key]);
       j.Key("fallback_slots").Int(fallback_by_sender_[key]).EndObject();
     }
     j.EndArray().EndObject();
@@ -410,22 +394,18 @@ class DdsLearner {
                       "a second writer for this (group, uav) while the first is there");
         case Ownership::kTakeover:
           Log("a new writer took over {} (the previous one is gone)", sender);
-          senders_[key] = SenderState{};
+          senders_[key] = FragmentSequence{};
           break;
         case Ownership::kOwner:
           break;
       }
       // Sequence next, on every message of the sender, so a gap means a message that never
       // arrived, not one that arrived malformed. A re-sent batch fills its gap.
-      SenderState& st = senders_[key];
+      FragmentSequence& st = senders_[key];
       if (st.Seen(s.fragment_seq)) {
         return Drop("duplicate", sender, "fragment_seq " + std::to_string(s.fragment_seq));
       }
-      const std::int64_t seq = s.fragment_seq;
-      if (st.last_seq >= 0 && seq > st.last_seq) gaps_ += seq - st.last_seq - 1;
-      if (seq < st.last_seq && gaps_ > 0) --gaps_;
-      st.last_seq = std::max(st.last_seq, seq);
-      st.Remember(s.fragment_seq);
+      gaps_ = std::max<std::int64_t>(0, gaps_ + st.Take(s.fragment_seq));
       const transport::SampleCheck check = transport::CheckTrajectory(s, dims_);
       if (!check.ok()) {
         return Drop(transport::RejectCauseName(check.cause()), sender, check.message());
@@ -488,7 +468,7 @@ class DdsLearner {
   std::int64_t resumed_version_ = -1;
   std::map<std::string, std::int64_t> others_;  // other live learners of this run: id -> version
   std::set<std::string> warned_others_;
-  std::map<SenderKey, SenderState> senders_;
+  std::map<SenderKey, FragmentSequence> senders_;
   std::map<SenderKey, std::int64_t> accepted_by_sender_, fallback_by_sender_;
   std::set<std::string> logged_;
   std::int64_t gaps_ = 0, accepted_ = 0, expert_received_ = 0;
