@@ -73,6 +73,22 @@ TEST_F(Integration, DppoilFillsTheExpertBufferFromTheExpertGenerator) {
             4 * 8 * 10);  // every UAV's buffer: 8 episodes x 10 slots
 }
 
+// --max-samples M: the expert generator publishes exactly M pairs per UAV and exits 0 on its
+// own, though the learner's buffers (8 episodes x 10 slots a UAV) are far from full.
+TEST_F(Integration, ExpertGeneratorStopsAtMaxSamples) {
+  const std::string cfg = Config("episodes: 16");
+  auto learner = Learner(cfg, "dppoil");  // no workers: it waits for their first batch
+  auto expert = std::make_unique<Process>(
+      std::vector<std::string>{Bin("uavmec_expert"), "--config", cfg, "--run", run_, "--domain",
+                               std::to_string(domain_), "--max-samples", "30"},
+      dir_ + "/expert.log");
+  ExpectExit(*expert, 0, 30s, "expert");
+  EXPECT_NE(expert->Log().find("--max-samples reached"), std::string::npos) << expert->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
+  EXPECT_EQ(Summary()["expert_samples"], 4 * 30) << Summary().dump();
+}
+
 // (b) kill -9 one worker mid-run and restart it: the run completes, and the restarted worker
 // catches up to the current weights (its trajectories keep being accepted to the end).
 void KillAndRestartWorker(Integration& t, const std::string& run_extra) {
