@@ -43,6 +43,48 @@ PpoAgent MakeAgent(const config::RunConfig& cfg) {
 
 std::vector<float> Copy(nn::Span<const float> s) { return {s.begin(), s.end()}; }
 
+// gail.skip_accuracy: while D already tells the batch's expert from its agent pairs more often
+// than this, the update takes no step (steps_skipped = 1, weights as they were); at 1 it always
+// steps. Expert pairs (flight 0.5) and agent pairs (flight -0.5) here are told apart by half of
+// a fresh D at least, so a limit of 0 skips.
+TEST(GailDiscriminatorSkip, AnAccurateEnoughDiscriminatorTakesNoStep) {
+  auto train = [](double skip_accuracy, DiscriminatorFigures* figures) {
+    config::RunConfig cfg = SmallConfig();
+    cfg.mutable_gail()->set_skip_accuracy(skip_accuracy);
+    const sim::SimParams p = config::ToSimParams(cfg);
+    const int obs_dim = p.ObsDim(), alloc_dim = p.AllocDim(), n = 12;
+    Rng data(3);
+    Eigen::MatrixXf obs(obs_dim, n), flight(kFlightDim, n), alloc(alloc_dim, n);
+    for (int i = 0; i < n; ++i) {
+      for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
+      alloc.col(i).setConstant(1.0f / alloc_dim);
+    }
+    flight.setConstant(-0.5f);
+    ExpertBuffer expert(obs_dim, alloc_dim, n);
+    ExpertSamples s;
+    s.obs_dim = obs_dim;
+    s.alloc_dim = alloc_dim;
+    s.count = n;
+    s.obs.assign(obs.data(), obs.data() + obs.size());
+    s.flight.assign(n * kFlightDim, 0.5f);
+    s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
+    EXPECT_EQ(expert.Add(s), 0);
+    nn::RunningMeanStd norm(obs_dim);
+    norm.Update(obs);
+    Rng init(11), rng(12);
+    GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
+    const std::vector<float> before = Copy(disc.Network().mlp->params());
+    *figures = disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+    return Copy(disc.Network().mlp->params()) != before;
+  };
+  DiscriminatorFigures skipped, stepped;
+  EXPECT_FALSE(train(0.0, &skipped));
+  EXPECT_EQ(skipped.steps_skipped, 1);
+  EXPECT_TRUE(train(1.0, &stepped));
+  EXPECT_EQ(stepped.steps_skipped, 0);
+  EXPECT_GT(stepped.accuracy, 0.0);
+}
+
 // The flight entropy bonus c H, dH/dlog_std = 1, widens the Gaussian. With c = 1000 it outweighs
 // the surrogate, every step's clipped gradient on log_std has the same sign, and Adam moves each
 // log_std by just under lr a step: 2 epochs x 2 minibatches x 5e-4 = 2e-3 in all.
