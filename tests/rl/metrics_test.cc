@@ -27,6 +27,30 @@ std::vector<std::string> Fields(const std::string& line) {
   return out;
 }
 
+// metrics.csv of one row `m` under `columns`, read back: the header and the row, and whether
+// anything followed them.
+struct WrittenCsv {
+  std::string header, row;
+  bool more = false;
+};
+WrittenCsv WriteOneRow(const RoundMetrics& m, const std::vector<std::string>& columns,
+                       const std::string& name) {
+  const std::string path =
+      ::testing::TempDir() + "/uavmec_metrics_" + name + "_" + std::to_string(getpid()) + ".csv";
+  {
+    MetricsWriter writer(path, false, columns);
+    writer.Write(m);
+  }
+  std::ifstream in(path);
+  WrittenCsv out;
+  std::string extra;
+  std::getline(in, out.header);
+  std::getline(in, out.row);
+  out.more = static_cast<bool>(std::getline(in, extra));
+  std::remove(path.c_str());
+  return out;
+}
+
 TEST(Metrics, RowsEndWithDropsAndTheCoresFallbackSlots) {
   LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
   auto batch = Rollout(core, 0);
@@ -46,18 +70,9 @@ TEST(Metrics, RowsEndWithDropsAndTheCoresFallbackSlots) {
   EXPECT_EQ(m.drops, 3);
   EXPECT_EQ(m.fallback_slots, 11);
 
-  const std::string path =
-      ::testing::TempDir() + "/uavmec_metrics_" + std::to_string(getpid()) + ".csv";
-  {
-    MetricsWriter writer(path, false, {"value_loss", "kl"});
-    writer.Write(m);
-  }
-  std::ifstream in(path);
-  std::string header, row, extra;
-  ASSERT_TRUE(std::getline(in, header));
-  ASSERT_TRUE(std::getline(in, row));
-  EXPECT_FALSE(std::getline(in, extra));
-  std::remove(path.c_str());
+  const WrittenCsv csv = WriteOneRow(m, {"value_loss", "kl"}, "drops");
+  const std::string &header = csv.header, &row = csv.row;
+  EXPECT_FALSE(csv.more);
 
   const std::string tail =
       ",value_loss,kl,drops,fallback_slots,policy_lag_mean,policy_lag_max,update_s";
@@ -89,18 +104,8 @@ TEST(Metrics, EachRunColumnHoldsItsFigure) {
   m.episode_means[kDelayTotal] = 420;
   m.episode_means[kEnergyMove] = 90000;
   m.episode_means[kEnergyComp] = 3500;
-  const std::string path =
-      ::testing::TempDir() + "/uavmec_metrics_columns_" + std::to_string(getpid()) + ".csv";
-  {
-    MetricsWriter writer(path, false, {});
-    writer.Write(m);
-  }
-  std::ifstream in(path);
-  std::string header, row;
-  ASSERT_TRUE(std::getline(in, header));
-  ASSERT_TRUE(std::getline(in, row));
-  std::remove(path.c_str());
-  const auto names = Fields(header), values = Fields(row);
+  const WrittenCsv csv = WriteOneRow(m, {}, "columns");
+  const auto names = Fields(csv.header), values = Fields(csv.row);
   ASSERT_EQ(values.size(), names.size());
   auto at = [&](const std::string& name) {
     for (std::size_t i = 0; i < names.size(); ++i) {
@@ -147,18 +152,7 @@ TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {
   EXPECT_DOUBLE_EQ(m.policy_lag_mean, 0.5);
   EXPECT_EQ(m.policy_lag_max, 1);
   EXPECT_EQ(m.update_s, core.last_update_s());
-  const std::string path =
-      ::testing::TempDir() + "/uavmec_metrics_lag_" + std::to_string(getpid()) + ".csv";
-  {
-    MetricsWriter writer(path, false, {});
-    writer.Write(m);
-  }
-  std::ifstream in(path);
-  std::string header, row;
-  ASSERT_TRUE(std::getline(in, header));
-  ASSERT_TRUE(std::getline(in, row));
-  std::remove(path.c_str());
-  const auto values = Fields(row);
+  const auto values = Fields(WriteOneRow(m, {}, "lag").row);
   ASSERT_GE(values.size(), 3u);
   EXPECT_EQ(values[values.size() - 3], "0.5");
   EXPECT_EQ(values[values.size() - 2], "1");

@@ -41,6 +41,14 @@ PpoAgent MakeAgent(const config::RunConfig& cfg) {
   return PpoAgent(cfg, p.ObsDim(), p.AllocDim(), cfg.run().replicas(), /*own_critic=*/true, 1);
 }
 
+// One whole PPO update of `agent` on `t`: the order Ppo::Update runs an agent's steps in.
+void UpdateOn(PpoAgent& agent, const Trajectory& t, PpoStats* stats) {
+  agent.BeginUpdate({&t}, stats);
+  agent.EstimateValues();
+  agent.ComputeAdvantages(stats);
+  agent.Epochs(stats);
+}
+
 std::vector<float> Copy(nn::Span<const float> s) { return {s.begin(), s.end()}; }
 
 // gail.skip_accuracy: while D already tells the batch's expert from its agent pairs more often
@@ -94,10 +102,7 @@ TEST(PpoUpdate, FlightEntropyBonusRaisesTheLogStdByAboutLrPerStep) {
   const Trajectory t = UavZeroBatch(cfg);
   PpoAgent agent = MakeAgent(cfg);
   PpoStats stats;
-  agent.BeginUpdate({&t}, &stats);
-  agent.EstimateValues();
-  agent.ComputeAdvantages(&stats);
-  agent.Epochs(&stats);
+  UpdateOn(agent, t, &stats);
   const double steps = 2 * 2, lr = 5e-4, initial = -0.5;
   for (int d = 0; d < 2; ++d) {
     const double rise = agent.actor().log_std()[d] - initial;
@@ -114,10 +119,7 @@ TEST(PpoUpdate, FlightLogStdIsFlooredAtMinLogStd) {
   PpoAgent agent = MakeAgent(cfg);
   ASSERT_EQ(agent.actor().log_std()[0], -3.0f);
   PpoStats stats;
-  agent.BeginUpdate({&t}, &stats);
-  agent.EstimateValues();
-  agent.ComputeAdvantages(&stats);
-  agent.Epochs(&stats);
+  UpdateOn(agent, t, &stats);
   EXPECT_EQ(agent.actor().log_std()[0], -1.0f);
   EXPECT_EQ(agent.actor().log_std()[1], -1.0f);
 }
@@ -204,10 +206,7 @@ TEST(PpoUpdate, TargetKlStopsAPolicyPastOnePointFiveTimesTheTarget) {
     const Trajectory t = UavZeroBatch(cfg);
     PpoAgent agent = MakeAgent(cfg);
     PpoStats stats;
-    agent.BeginUpdate({&t}, &stats);
-    agent.EstimateValues();
-    agent.ComputeAdvantages(&stats);
-    agent.Epochs(&stats);
+    UpdateOn(agent, t, &stats);
     if (approx_kl) *approx_kl = stats.approx_kl_flight;
     return stats.flight_epochs;
   };
@@ -231,10 +230,7 @@ TEST(PpoUpdate, TargetKlLimitsTheEpochMeanOverMinibatchesNotTheirSum) {
     cfg.mutable_ppo()->set_target_kl(target_kl);
     const Trajectory t = UavZeroBatch(cfg);
     PpoAgent agent = MakeAgent(cfg);
-    agent.BeginUpdate({&t}, stats);
-    agent.EstimateValues();
-    agent.ComputeAdvantages(stats);
-    agent.Epochs(stats);
+    UpdateOn(agent, t, stats);
   };
   PpoStats first;
   run(0, 1, &first);  // one epoch, no limit: approx_kl_* is that epoch's mean over 4 steps
