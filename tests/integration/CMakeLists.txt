@@ -15,9 +15,10 @@ target_compile_definitions(integration_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(integration_test uavmec_learner uavmec_worker uavmec_expert)
 
-# deploy/reproduce.sh on tiny budgets, in process (no DDS).
+# deploy/reproduce.sh on tiny budgets, in process (no DDS). Two runs of the script: ~115 s under
+# the sanitizers on a 2-core AVX2 machine with nothing else running.
 uavmec_add_test(reproduce_test SOURCES reproduce_test.cc LIBS nlohmann_json::nlohmann_json
-                LABELS "integration" TIMEOUT 120)
+                LABELS "integration" TIMEOUT 600)
 target_compile_definitions(reproduce_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(reproduce_test uavmec_learner uavmec_eval uavmec_compare)

@@ -38,7 +38,9 @@ class Reproduce : public ::testing::Test {
         {"/bin/bash", std::string(UAVMEC_SOURCE_DIR) + "/deploy/reproduce.sh", "--episodes", "64",
          "--seeds", "2", "--methods", methods, "--jobs", jobs, "--out", dir_ + "/" + out},
         dir_ + "/" + log);
-    const auto rc = p.Wait(90s);
+    // Generous: under the sanitizers on a 2-core machine without AVX-512 one run of the script
+    // takes ~60 s alone and more beside the rest of the suite.
+    const auto rc = p.Wait(300s);
     EXPECT_TRUE(rc.has_value()) << "reproduce.sh did not finish; log:\n" << p.Log();
     EXPECT_EQ(rc.value_or(-1), 0) << p.Log();
     return p.Log();
