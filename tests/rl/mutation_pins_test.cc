@@ -51,6 +51,19 @@ void UpdateOn(PpoAgent& agent, const Trajectory& t, PpoStats* stats) {
 
 std::vector<float> Copy(nn::Span<const float> s) { return {s.begin(), s.end()}; }
 
+// One expert pair per column of `obs`: flight (0.5, 0.5), the uniform allocation.
+void AddExpertPairs(const Eigen::MatrixXf& obs, int alloc_dim, ExpertBuffer* expert) {
+  const int n = static_cast<int>(obs.cols());
+  ExpertSamples s;
+  s.obs_dim = static_cast<int>(obs.rows());
+  s.alloc_dim = alloc_dim;
+  s.count = n;
+  s.obs.assign(obs.data(), obs.data() + obs.size());
+  s.flight.assign(n * kFlightDim, 0.5f);
+  s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
+  ASSERT_EQ(expert->Add(s), 0);
+}
+
 // gail.skip_accuracy: while D already tells the batch's expert from its agent pairs more often
 // than this, the update takes no step (steps_skipped = 1, weights as they were); at 1 it always
 // steps. Expert pairs (flight 0.5) and agent pairs (flight -0.5) here are told apart by half of
@@ -69,14 +82,7 @@ TEST(GailDiscriminatorSkip, AnAccurateEnoughDiscriminatorTakesNoStep) {
     }
     flight.setConstant(-0.5f);
     ExpertBuffer expert(obs_dim, alloc_dim, n);
-    ExpertSamples s;
-    s.obs_dim = obs_dim;
-    s.alloc_dim = alloc_dim;
-    s.count = n;
-    s.obs.assign(obs.data(), obs.data() + obs.size());
-    s.flight.assign(n * kFlightDim, 0.5f);
-    s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
-    EXPECT_EQ(expert.Add(s), 0);
+    AddExpertPairs(obs, alloc_dim, &expert);
     nn::RunningMeanStd norm(obs_dim);
     norm.Update(obs);
     Rng init(11), rng(12);
@@ -166,14 +172,7 @@ TEST(GailDiscriminatorInput, FlightBeyondTheClipCountsAsTheClippedAction) {
   wild(0, 1) = 4.0f;
   wild(1, 5) = -4.0f;
   ExpertBuffer expert(obs_dim, alloc_dim, n);
-  ExpertSamples s;
-  s.obs_dim = obs_dim;
-  s.alloc_dim = alloc_dim;
-  s.count = n;
-  s.obs.assign(obs.data(), obs.data() + obs.size());
-  s.flight.assign(n * kFlightDim, 0.5f);
-  s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
-  ASSERT_EQ(expert.Add(s), 0);
+  AddExpertPairs(obs, alloc_dim, &expert);
   nn::RunningMeanStd norm(obs_dim);
   norm.Update(obs);
 
