@@ -63,6 +63,9 @@ class GailDiscriminator {
   double AddIntrinsicReward(double alpha, Eigen::RowVectorXf* reward);
 
   NetworkState Network() { return {"discriminator", &mlp_, &adam_}; }
+  // The [expert | agent] pairs of the last step Train took, columns as they were fed to D: what
+  // shows which agent pairs shared a minibatch.
+  const Eigen::MatrixXf& last_minibatch() const { return mb_pairs_; }
   void SetLearningRate(double lr) { adam_.set_lr(lr); }
 
  private:

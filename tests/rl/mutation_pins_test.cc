@@ -1,13 +1,15 @@
 // Update rules of the learners pinned by hand values or by what an update must not depend on:
-// the flight log-std's entropy bonus and floor, advantage normalisation per minibatch, target-KL's
-// 1.5 factor, the allocation entropy bonus, return scaling's restart at each episode end, the
-// discriminator's clipped flight input and gradient-penalty weight, MAPPO's joint normaliser count
-// and per-UAV critic heads, DDPG's terminal targets, MADDPG's per-agent rewards, episodes/s after
-// a resume, the Expert's sample count, the policy-lag bound and the round's episode figures.
+// the flight log-std's entropy bonus and floor, the discriminator's shuffled minibatches, advantage
+// normalisation per minibatch, target-KL's 1.5 factor, the allocation entropy bonus, return
+// scaling's restart at each episode end, the discriminator's clipped flight input and
+// gradient-penalty weight, MAPPO's joint normaliser count and per-UAV critic heads, DDPG's terminal
+// targets, MADDPG's per-agent rewards, episodes/s after a resume, the Expert's sample count, the
+// policy-lag bound and the round's episode figures.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <utility>
@@ -97,6 +99,45 @@ TEST(GailDiscriminatorSkip, AnAccurateEnoughDiscriminatorTakesNoStep) {
   EXPECT_TRUE(train(1.0, &stepped));
   EXPECT_EQ(stepped.steps_skipped, 0);
   EXPECT_GT(stepped.accuracy, 0.0);
+}
+
+// Each epoch deals the agent pairs into minibatches in a fresh random order (the expert pairs
+// are a random draw already), so no minibatch always holds the same part of the rollout, e.g.
+// its last slots. Agent pair i carries the marker i / 10 as its first flight component; with 8
+// pairs in 2 minibatches the last step holds 4 distinct pairs, and over 10 seeds not always
+// pairs 4-7.
+TEST(GailDiscriminatorMinibatches, AgentPairsAreDealtInAShuffledOrder) {
+  const config::RunConfig cfg = SmallConfig("gail { epochs: 1 } ppo { minibatches: 2 }");
+  const sim::SimParams p = config::ToSimParams(cfg);
+  const int obs_dim = p.ObsDim(), alloc_dim = p.AllocDim(), n = 8, m = n / 2;
+  Rng data(3);
+  Eigen::MatrixXf obs(obs_dim, n), flight(kFlightDim, n), alloc(alloc_dim, n);
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
+    flight(0, i) = 0.1f * static_cast<float>(i);
+    flight(1, i) = 0.0f;
+    alloc.col(i).setConstant(1.0f / alloc_dim);
+  }
+  ExpertBuffer expert(obs_dim, alloc_dim, n);
+  AddExpertPairs(obs, alloc_dim, &expert);
+  nn::RunningMeanStd norm(obs_dim);
+  norm.Update(obs);
+  int seeds_not_last_four = 0;
+  for (int seed = 1; seed <= 10; ++seed) {
+    Rng init(11), rng(static_cast<std::uint64_t>(seed));
+    GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
+    disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+    const Eigen::MatrixXf& last = disc.last_minibatch();
+    ASSERT_EQ(last.cols(), 2 * m);
+    std::vector<int> pairs;
+    for (int j = m; j < 2 * m; ++j) pairs.push_back(std::lround(10.0f * last(obs_dim, j)));
+    std::sort(pairs.begin(), pairs.end());
+    EXPECT_EQ(std::unique(pairs.begin(), pairs.end()), pairs.end()) << "seed " << seed;
+    EXPECT_GE(pairs.front(), 0) << "seed " << seed;
+    EXPECT_LT(pairs.back(), n) << "seed " << seed;
+    if (pairs != std::vector<int>{4, 5, 6, 7}) ++seeds_not_last_four;
+  }
+  EXPECT_GT(seeds_not_last_four, 0);
 }
 
 // The flight entropy bonus c H, dH/dlog_std = 1, widens the Gaussian. With c = 1000 it outweighs
