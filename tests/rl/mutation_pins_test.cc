@@ -19,6 +19,7 @@
 #include "nn/mlp.h"
 #include "nn/normalizer.h"
 #include "rl/actor.h"
+#include "rl/dppoil.h"
 #include "rl/expert_buffer.h"
 #include "rl/gail.h"
 #include "rl/mappo.h"
@@ -638,6 +639,109 @@ TEST(LearningRateAnnealing, HalvesEveryStepHalfwayThroughTheRun) {
     }
     EXPECT_GT(compared, 100) << algo;
   }
+}
+
+// DDPG's and MADDPG's actors step at ddpg.actor_learning_rate and their critics at
+// ddpg.critic_learning_rate. Adam's first step is lr m / (sqrt(v) + eps) with m = g and v = g^2
+// after bias correction, so with eps tiny every parameter with a gradient moves by lr itself:
+// one gradient step shows each network's rate as the median |change|.
+TEST(OffPolicyLearningRates, ActorsStepAtTheActorRateAndCriticsAtTheCriticRate) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("network { adam_epsilon: 1e-20 } exploration { warmup_transitions: 0 } "
+                    "ddpg { minibatch: 8 maddpg_minibatch: 8 gradient_steps_ratio: 0.05 "
+                    "actor_learning_rate: 2e-4 critic_learning_rate: 3e-3 }"),
+        algo);
+    LearnerCore core(cfg);
+    const checkpoint::Checkpoint before = core.ToCheckpoint();
+    const std::vector<UpdateStats> stats = testing::Round(core, 0);
+    ASSERT_FALSE(stats.empty()) << algo;
+    ASSERT_EQ(stats[0].Get("gradient_steps"), 1) << algo;
+    const checkpoint::Checkpoint after = core.ToCheckpoint();
+    for (int agent = 0; agent < after.agents_size(); ++agent) {
+      for (const auto& [name, lr] : std::vector<std::pair<std::string, double>>{
+               {"flight", 2e-4}, {"alloc", 2e-4}, {"critic", 3e-3}}) {
+        const std::vector<float> a = Params(before, agent, name), b = Params(after, agent, name);
+        ASSERT_EQ(a.size(), b.size());
+        std::vector<double> moved;
+        for (std::size_t i = 0; i < a.size(); ++i) {
+          if (a[i] != b[i]) moved.push_back(std::abs(double(b[i]) - a[i]));
+        }
+        ASSERT_GT(moved.size(), a.size() / 2) << algo << " " << name;
+        std::nth_element(moved.begin(), moved.begin() + moved.size() / 2, moved.end());
+        EXPECT_NEAR(moved[moved.size() / 2] / lr, 1.0, 0.01)
+            << algo << " agent " << agent << " " << name;
+      }
+    }
+  }
+}
+
+// ppo.normalize_observations off: no method gathers observation statistics (the policies then
+// see the raw observations); on, each counts every agent step it learned from. Two rounds of
+// SmallConfig: 2 x 12 agent steps per UAV.
+TEST(ObservationNormalisation, OffLeavesEveryNormaliserEmptyOnCountsEachStepOnce) {
+  for (const char* algo : {"ppo", "dppoil", "mappo", "ddpg", "maddpg"}) {
+    for (const bool normalize : {false, true}) {
+      config::RunConfig cfg = WithAlgorithm(SmallConfig("exploration { warmup_transitions: 0 } "
+                                                        "ddpg { minibatch: 8 maddpg_minibatch: 8 "
+                                                        "gradient_steps_ratio: 0.05 }"),
+                                            algo);
+      cfg.mutable_ppo()->set_normalize_observations(normalize);
+      LearnerCore core(cfg);
+      if (std::string(algo) == "dppoil") testing::FillExpert(core);
+      ASSERT_FALSE(testing::Round(core, 0).empty()) << algo;
+      ASSERT_FALSE(testing::Round(core, 1).empty()) << algo;
+      const checkpoint::Checkpoint c = core.ToCheckpoint();
+      const std::int64_t expected = normalize ? 24 : 0;
+      for (const auto& a : c.agents()) EXPECT_EQ(a.obs_stats().count(), expected) << algo;
+      for (const auto& st : c.algorithm_state().stats()) {
+        EXPECT_EQ(st.count(), expected) << algo << " (joint)";
+      }
+    }
+  }
+}
+
+// ddpg.replay_capacity bounds each replay (DDPG: one per agent, MADDPG: the joint one): after
+// two rounds of 12 transitions a capacity of 18 holds 18, the oldest 6 overwritten.
+TEST(OffPolicyReplay, HoldsAtMostReplayCapacityTransitions) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    const config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("exploration { warmup_transitions: 0 } "
+                    "ddpg { minibatch: 8 maddpg_minibatch: 8 gradient_steps_ratio: 0.05 "
+                    "replay_capacity: 18 }"),
+        algo);
+    LearnerCore core(cfg);
+    ASSERT_FALSE(testing::Round(core, 0).empty()) << algo;
+    ASSERT_FALSE(testing::Round(core, 1).empty()) << algo;
+    const checkpoint::Checkpoint c = core.ToCheckpoint();
+    ASSERT_GT(c.algorithm_state().replays_size(), 0) << algo;
+    for (const auto& r : c.algorithm_state().replays()) {
+      EXPECT_EQ(r.capacity(), 18) << algo;
+      EXPECT_EQ(r.size(), 18) << algo;
+      EXPECT_EQ(r.added(), 24) << algo;
+    }
+  }
+}
+
+// DPPOIL's alpha: ALPHA_CONSTANT keeps gail.alpha for the whole run; the linear decay reaches 0
+// at gail.alpha_decay_fraction of run.episodes (and a fraction of 0 turns it off from the start).
+TEST(DppoilAlpha, ConstantOrLinearToZeroAtTheDecayFraction) {
+  const config::RunConfig cfg = WithAlgorithm(
+      SmallConfig("run { episodes: 100 } gail { alpha: 2 alpha_decay_fraction: 0.25 }"), "dppoil");
+  const AgentLayout layout = AgentLayout::FromConfig(cfg);
+  const Dppoil decaying(cfg, layout);
+  EXPECT_DOUBLE_EQ(decaying.Alpha(0, 100), 2.0);
+  EXPECT_DOUBLE_EQ(decaying.Alpha(5, 100), 2.0 * (1.0 - 5.0 / 25.0));
+  EXPECT_DOUBLE_EQ(decaying.Alpha(25, 100), 0.0);
+  EXPECT_DOUBLE_EQ(decaying.Alpha(60, 100), 0.0);
+  config::RunConfig constant = cfg;
+  constant.mutable_gail()->set_alpha_schedule(config::ALPHA_CONSTANT);
+  const Dppoil fixed(constant, layout);
+  EXPECT_DOUBLE_EQ(fixed.Alpha(0, 100), 2.0);
+  EXPECT_DOUBLE_EQ(fixed.Alpha(60, 100), 2.0);
+  config::RunConfig off = cfg;
+  off.mutable_gail()->set_alpha_decay_fraction(0.0);
+  EXPECT_DOUBLE_EQ(Dppoil(off, layout).Alpha(0, 100), 0.0);
 }
 
 // episodes/s counts the episodes of this process only: a learner resumed at 2 episodes that
