@@ -8,9 +8,6 @@
 #include "sim/physics.h"
 
 namespace uavmec::sim {
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 RandomPolicy::RandomPolicy(const SimParams& params, int uav, int replicas)
     : uav_(uav), alloc_dim_(params.AllocDim()), rng_(replicas) {}

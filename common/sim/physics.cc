@@ -5,7 +5,6 @@
 
 namespace uavmec::sim {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 double DbToLinear(double db) { return std::pow(10.0, db / 10.0); }
 }  // namespace
 

@@ -5,6 +5,8 @@
 
 namespace uavmec::sim {
 
+inline constexpr double kPi = 3.14159265358979323846;
+
 // P(v) = P_B (1 + 3v^2/U^2) + P_I (sqrt(1 + v^4/(4 v0^4)) - v^2/(2 v0^2))^(1/2) + d0 rho s A v^3 /
 // 2
 double PropulsionPower(const SimParams& p, double speed_mps);

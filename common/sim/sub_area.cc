@@ -9,7 +9,6 @@
 
 namespace uavmec::sim {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kSqrt2 = 1.41421356237309504880;
 
 // std::hypot guards against overflow we cannot have at these scales, at several times the cost.
