@@ -75,11 +75,13 @@ class Integration : public ::testing::Test {
         argv, dir_ + "/learner" + std::to_string(learners_++) + ".log");
   }
   std::unique_ptr<testing::Process> Worker(int uav, int group, const std::string& config,
-                                           const std::string& tag = "") {
+                                           const std::string& tag = "",
+                                           const std::vector<std::string>& extra = {}) {
     std::vector<std::string> argv = {
         Bin("uavmec_worker"), "--uav", std::to_string(uav), "--group", std::to_string(group),
         "--replicas",         "4",     "--config",          config};
     for (auto& a : Common()) argv.push_back(a);
+    for (auto& a : extra) argv.push_back(a);
     return std::make_unique<testing::Process>(argv, dir_ + "/worker_g" + std::to_string(group) +
                                                         "_u" + std::to_string(uav) + tag + ".log");
   }

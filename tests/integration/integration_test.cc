@@ -1,6 +1,7 @@
 // Integration tests: the real processes (uavmec_learner, uavmec_worker, uavmec_expert) talking
 // real DDS on the loopback profile. Each test has its own run name and DDS domain, so tests can
 // run in parallel.
+#include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -87,6 +88,76 @@ TEST_F(Integration, ExpertGeneratorStopsAtMaxSamples) {
   learner->Signal(SIGTERM);
   ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
   EXPECT_EQ(Summary()["expert_samples"], 4 * 30) << Summary().dump();
+}
+
+// A worker or expert generator started before any learner gives up after --learner-timeout
+// (not the default 30 s) with exit code 4, saying what it waited for.
+TEST_F(Integration, WorkerAndExpertGiveUpOnAnAbsentLearnerAfterLearnerTimeout) {
+  const std::string cfg = Config("episodes: 16");
+  auto worker = Worker(0, 0, cfg, "", {"--learner-timeout", "1"});
+  auto expert = std::make_unique<Process>(
+      std::vector<std::string>{Bin("uavmec_expert"), "--config", cfg, "--run", run_, "--domain",
+                               std::to_string(domain_), "--learner-timeout", "1"},
+      dir_ + "/expert.log");
+  for (Process* p : {worker.get(), expert.get()}) {
+    ExpectExit(*p, 4, 15s, "process without a learner");
+    EXPECT_NE(p->Log().find("no RunInfo for run '" + run_ + "'"), std::string::npos) << p->Log();
+  }
+}
+
+// --max-batches: UAV 3's worker leaves after its second batch with exit code 0, so the sync run
+// holds at version 2 with exactly 2 of UAV 3's batches accepted. The learner and the workers run
+// with --seed 9 over the file's seed: a worker that dropped its --seed would be refused (3).
+TEST_F(Integration, WorkerLeavesAfterMaxBatchesAndSeedOverridesTheFile) {
+  const std::string cfg = Config("episodes: 400");
+  auto learner = Learner(cfg, "ppo", {"--seed", "9"});
+  std::vector<std::unique_ptr<Process>> workers;
+  for (int u = 0; u < 3; ++u) workers.push_back(Worker(u, 0, cfg, "", {"--seed", "9"}));
+  auto last = Worker(3, 0, cfg, "", {"--seed", "9", "--max-batches", "2"});
+  ExpectExit(*last, 0, 60s, "worker with --max-batches 2");
+  EXPECT_NE(last->Log().find("played --max-batches 2"), std::string::npos) << last->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
+  for (auto& w : workers) {
+    w->Signal(SIGTERM);
+    ExpectExit(*w, 0, 20s, "worker (SIGTERM)");
+  }
+  const auto s = Summary();
+  EXPECT_EQ(s["version"], 2) << s.dump();
+  for (const auto& sender : s["senders"]) {
+    if (sender["uav"] == 3) {
+      EXPECT_EQ(sender["accepted"], 2) << s.dump();
+    }
+  }
+}
+
+// The learner's command-line overrides land in the config it runs (shown by --print-config,
+// which exits at once): each flag sets its own field over the file's.
+TEST_F(Integration, LearnerCommandLineOverridesTheirConfigFields) {
+  const std::string cfg = Config("episodes: 16");
+  auto print = [&](std::vector<std::string> flags) {
+    std::vector<std::string> argv = {Bin("uavmec_learner"), "--config", cfg, "--print-config"};
+    argv.insert(argv.end(), flags.begin(), flags.end());
+    Process p(argv, dir_ + "/print.log");
+    ExpectExit(p, 0, 20s, "learner --print-config");
+    config::RunConfig c;
+    EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(p.Log(), &c)) << p.Log();
+    return c;
+  };
+  const config::RunConfig pipelined =
+      print({"--algo", "mappo", "--episodes", "123", "--seed", "7", "--replicas", "3", "--groups",
+             "2", "--sync-lag", "1", "--run", "cli-run"});
+  EXPECT_EQ(pipelined.run().algorithm(), config::Run::MAPPO);
+  EXPECT_EQ(pipelined.run().episodes(), 123);
+  EXPECT_EQ(pipelined.run().seed(), 7u);
+  EXPECT_EQ(pipelined.run().replicas(), 3);
+  EXPECT_EQ(pipelined.run().groups(), 2);
+  EXPECT_TRUE(pipelined.run().sync());
+  EXPECT_EQ(pipelined.run().sync_lag(), 1);
+  EXPECT_EQ(pipelined.run().name(), "cli-run");
+  const config::RunConfig async = print({"--async"});
+  EXPECT_FALSE(async.run().sync());
+  EXPECT_EQ(async.run().episodes(), 16);
 }
 
 // (b) kill -9 one worker mid-run and restart it: the run completes, and the restarted worker
