@@ -7,21 +7,10 @@
 
 #include "eval/csv.h"
 #include "eval/plot.h"
+#include "eval/stats.h"
 #include "process/cli.h"
 
 namespace {
-
-// Trailing moving average over `window` rows.
-std::vector<double> Smooth(const std::vector<double>& v, int window) {
-  std::vector<double> out(v.size());
-  double sum = 0;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    sum += v[i];
-    if (i >= static_cast<std::size_t>(window)) sum -= v[i - window];
-    out[i] = sum / static_cast<double>(std::min<std::size_t>(i + 1, window));
-  }
-  return out;
-}
 
 int Run(int argc, char** argv) {
   CLI::App app{"uavmec_plot: learning curves from metrics.csv files"};
@@ -44,8 +33,8 @@ int Run(int argc, char** argv) {
     const std::string path = input.substr(0, eq);
     const std::string label = eq == std::string::npos ? path : input.substr(eq + 1);
     auto cols = uavmec::eval::ReadCsvColumns(path, {"episodes", "return", "offloads"});
-    ret.push_back({label, cols["episodes"], Smooth(cols["return"], smooth)});
-    off.push_back({label, cols["episodes"], Smooth(cols["offloads"], smooth)});
+    ret.push_back({label, cols["episodes"], uavmec::eval::TrailingMean(cols["return"], smooth)});
+    off.push_back({label, cols["episodes"], uavmec::eval::TrailingMean(cols["offloads"], smooth)});
   }
   uavmec::eval::WriteLineChart(
       out, title, "episodes",

@@ -1,5 +1,6 @@
 #include "eval/stats.h"
 
+#include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 #include <limits>
@@ -66,6 +67,18 @@ double JainIndex(const std::vector<double>& x) {
   for (double v : x) sum += v, sum2 += v * v;
   if (x.empty() || !(sum2 > 0)) return std::numeric_limits<double>::quiet_NaN();
   return sum * sum / (static_cast<double>(x.size()) * sum2);
+}
+
+std::vector<double> TrailingMean(const std::vector<double>& v, int window) {
+  std::vector<double> out(v.size());
+  const std::size_t w = static_cast<std::size_t>(std::max(window, 1));
+  double sum = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    sum += v[i];
+    if (i >= w) sum -= v[i - w];
+    out[i] = sum / static_cast<double>(std::min(i + 1, w));
+  }
+  return out;
 }
 
 }  // namespace uavmec::eval

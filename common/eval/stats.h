@@ -1,6 +1,7 @@
 // Statistics across training seeds for the comparison of methods (deploy/reproduce.sh): Welch's
-// unequal-variance t-test with the t-interval of the difference of means, and Jain's fairness
-// index. Intervals of one sample are eval::Summarize's (report.h).
+// unequal-variance t-test with the t-interval of the difference of means, Jain's fairness
+// index, and the trailing mean that smooths learning curves. Intervals of one sample are
+// eval::Summarize's (report.h).
 #pragma once
 
 #include <vector>
@@ -28,5 +29,9 @@ WelchResult WelchTest(const std::vector<double>& a, const std::vector<double>& b
 // Jain's index (sum x)^2 / (n sum x^2): 1 when every entry is equal, 1/n when one takes all.
 // NaN when every entry is 0 (nothing was shared).
 double JainIndex(const std::vector<double>& x);
+
+// out[i] = the mean of v[max(0, i - window + 1) .. i]: each point the mean of the last `window`
+// rows up to it (fewer at the start), so a curve never sees rows after its own.
+std::vector<double> TrailingMean(const std::vector<double>& v, int window);
 
 }  // namespace uavmec::eval

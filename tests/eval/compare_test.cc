@@ -68,6 +68,17 @@ TEST(WelchTest, DegenerateSamples) {
   EXPECT_EQ(apart.ci_high, 1.0);
 }
 
+// The learning curves' smoothing (uavmec_plot --smooth): a window of 3 over 1, 2, 3, 10, 20 is
+// 1, 1.5, 2, 5, 11; a window of 1 (or less) is the curve itself.
+TEST(TrailingMean, EachPointIsTheMeanOfTheLastWindowRows) {
+  const std::vector<double> v = {1, 2, 3, 10, 20};
+  EXPECT_EQ(TrailingMean(v, 3), (std::vector<double>{1, 1.5, 2, 5, 11}));
+  EXPECT_EQ(TrailingMean(v, 1), v);
+  EXPECT_EQ(TrailingMean(v, 0), v);
+  EXPECT_EQ(TrailingMean(v, 10), (std::vector<double>{1, 1.5, 2, 4, 7.2}));
+  EXPECT_TRUE(TrailingMean({}, 3).empty());
+}
+
 TEST(JainIndex, EqualSharesAndOneTakesAll) {
   EXPECT_DOUBLE_EQ(JainIndex({3, 3, 3, 3}), 1.0);
   EXPECT_DOUBLE_EQ(JainIndex({1, 0, 0, 0}), 0.25);
