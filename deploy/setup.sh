@@ -52,12 +52,30 @@ case "$cmd" in
   test)
     install_packages
     build build Release
-    (cd build && ctest --output-on-failure -j "$jobs" --timeout 600)
+    # The Release tests leave most of both cores idle (they wait on DDS, timeouts and link cuts:
+    # ~30% CPU), so the sanitizer build runs beside them at idle priority, taking only what the
+    # tests leave; its log goes to a file so the tests' output stays readable.
+    sanitize_log=build-sanitize.log
+    (
+      renice -n 19 -p "$BASHPID" >/dev/null
+      chrt --idle -p 0 "$BASHPID" 2>/dev/null || true  # nice alone where SCHED_IDLE is refused
+      build build-sanitize Sanitize -DUAVMEC_BUILD_BENCHMARKS=OFF
+    ) >"$sanitize_log" 2>&1 &
+    sanitize_build=$!
+    release_rc=0
+    (cd build && ctest --output-on-failure -j "$jobs" --timeout 600) || release_rc=$?
+    sanitize_rc=0
+    wait "$sanitize_build" || sanitize_rc=$?
+    if [ "$sanitize_rc" -ne 0 ]; then
+      echo "the sanitizer build failed (exit $sanitize_rc); the end of $sanitize_log:" >&2
+      tail -n 40 "$sanitize_log" >&2
+      exit "$sanitize_rc"
+    fi
+    [ "$release_rc" -eq 0 ] || exit "$release_rc"
     # The sanitizer pass skips the tests labelled slow (the learning smoke test learns the same
     # thing 10x slower; the security runs test the PKI and Cyclone's plugins, not our code) and
     # the network-namespace test (3 minutes of link cuts whose processes run the code paths
     # that fault_test already runs under the sanitizers on loopback).
-    build build-sanitize Sanitize -DUAVMEC_BUILD_BENCHMARKS=OFF
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --output-on-failure -j "$jobs" --timeout 900 -LE "slow|netns")
     ;;
