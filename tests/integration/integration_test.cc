@@ -45,7 +45,14 @@ TEST_F(Integration, ShortRunAdvancesVersionsWithoutGaps) {
   for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
   const auto s = Summary();
   EXPECT_TRUE(s["finished"].get<bool>());
+  EXPECT_FALSE(s["stalled"].get<bool>());
   EXPECT_EQ(s["version"], 10);
+  EXPECT_EQ(s["episodes"], 40);
+  EXPECT_EQ(s["updates"], 10);  // one round a version (sync: all four UAVs together)
+  EXPECT_EQ(s["resumed_version"], -1);  // a fresh run, not a resume
+  EXPECT_EQ(s["incarnation"].get<std::string>().size(), 16u);  // 64 bits in hex
+  EXPECT_TRUE(s["reproducible"].get<bool>()) << s.dump();
+  EXPECT_EQ(s["fallback_slots"], 0);
   EXPECT_EQ(s["fragment_gaps"], 0);
   EXPECT_EQ(s["accepted"], 40);
   EXPECT_TRUE(s["drops"].empty()) << s.dump();
