@@ -48,7 +48,7 @@ TEST_F(Integration, ShortRunAdvancesVersionsWithoutGaps) {
   EXPECT_FALSE(s["stalled"].get<bool>());
   EXPECT_EQ(s["version"], 10);
   EXPECT_EQ(s["episodes"], 40);
-  EXPECT_EQ(s["updates"], 10);  // one round a version (sync: all four UAVs together)
+  EXPECT_EQ(s["updates"], 10);          // one round a version (sync: all four UAVs together)
   EXPECT_EQ(s["resumed_version"], -1);  // a fresh run, not a resume
   EXPECT_EQ(s["incarnation"].get<std::string>().size(), 16u);  // 64 bits in hex
   EXPECT_TRUE(s["reproducible"].get<bool>()) << s.dump();
@@ -62,6 +62,43 @@ TEST_F(Integration, ShortRunAdvancesVersionsWithoutGaps) {
     EXPECT_EQ(sender["last_seq"], 9) << sender.dump();
   }
   EXPECT_EQ(MetricsRows(), 10);
+}
+
+// Async mode over DDS (the learner's --async, told to the workers in RunInfo): the workers never
+// wait for new weights, the learner updates each UAV once its batch is complete, the run reaches
+// its budget, every UAV's worker delivered, and the summary says why the run is not
+// reproducible.
+TEST_F(Integration, AsyncRunReachesItsBudgetWithEveryUavDelivering) {
+  const std::string cfg = Config("episodes: 40");
+  auto learner = Learner(cfg, "ppo", {"--async"});
+  auto workers = Workers(cfg);
+  // Frozen for 1.5 s, the learner publishes no new weights: async workers keep playing (a batch
+  // takes milliseconds here), where sync ones would stop within a batch.
+  auto batches_played = [&] {
+    const std::string log = workers[0]->Log();
+    int n = 0;
+    for (std::size_t at = log.find("info: batch "); at != std::string::npos;
+         at = log.find("info: batch ", at + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 1; }, 60s)) << learner->Log();
+  learner->Signal(SIGSTOP);
+  const int before = batches_played();
+  std::this_thread::sleep_for(1500ms);
+  const int during = batches_played() - before;
+  learner->Signal(SIGCONT);
+  EXPECT_GE(during, 4) << workers[0]->Log();
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_TRUE(s["finished"].get<bool>());
+  EXPECT_GE(s["episodes"].get<int>(), 40) << s.dump();
+  EXPECT_FALSE(s["reproducible"].get<bool>());
+  EXPECT_EQ(s["not_reproducible_because"], "async mode");
+  ASSERT_EQ(s["senders"].size(), 4u) << s.dump();
+  for (const auto& sender : s["senders"]) EXPECT_GE(sender["accepted"].get<int>(), 1) << s.dump();
 }
 
 // DPPOIL with the expert generator: the expert buffer fills over DDS, then learning proceeds.
