@@ -744,6 +744,82 @@ TEST(DppoilAlpha, ConstantOrLinearToZeroAtTheDecayFraction) {
   EXPECT_DOUBLE_EQ(Dppoil(off, layout).Alpha(0, 100), 0.0);
 }
 
+// ppo.clip_epsilon reaches both policies' surrogates. Three epochs of one minibatch: the first
+// step sees ratios of 1, the later ones ratios a step away from 1, each beyond a clip of 1e-9
+// (clip fraction 1) and none beyond a clip of 10 (fraction 0): the mean fraction is above 0.6
+// with the first and exactly 0 with the second.
+TEST(PpoUpdate, ClipEpsilonIsTheConfigsForBothPolicies) {
+  for (const char* eps : {"1e-9", "10"}) {
+    const config::RunConfig cfg = SmallConfig(std::string("ppo { clip_epsilon: ") + eps +
+                                              " epochs: 3 minibatches: 1 target_kl: 0 }");
+    const Trajectory t = UavZeroBatch(cfg);
+    PpoAgent agent = MakeAgent(cfg);
+    PpoStats stats;
+    UpdateOn(agent, t, &stats);
+    if (std::string(eps) == "10") {
+      EXPECT_EQ(stats.clip_fraction_flight, 0.0);
+      EXPECT_EQ(stats.clip_fraction_alloc, 0.0);
+    } else {
+      EXPECT_GT(stats.clip_fraction_flight, 0.6);
+      EXPECT_GT(stats.clip_fraction_alloc, 0.6);
+    }
+  }
+}
+
+// ppo.value_coef scales the critic's loss and so its gradient. Adam divides the scale out
+// except against its epsilon (1e-5): a coefficient of 1e-12 leaves gradients far below it, and
+// the critic (PPO's own, MAPPO's central one) barely moves, where the default moves it by about
+// lr a step.
+TEST(ValueLoss, ValueCoefScalesTheCriticsGradient) {
+  auto critic_move = [](const char* algo, const char* coef) {
+    const config::RunConfig cfg = WithAlgorithm(
+        SmallConfig(std::string("ppo { epochs: 1 minibatches: 1 value_coef: ") + coef + " }"),
+        algo);
+    LearnerCore core(cfg);
+    const std::string critic = std::string(algo) == "mappo" ? "central_critic" : "critic";
+    auto params = [&](const checkpoint::Checkpoint& c) {
+      for (const auto& n : c.agents(0).networks()) {
+        if (n.name() == critic) return std::vector<float>(n.params().begin(), n.params().end());
+      }
+      for (const auto& n : c.algorithm_state().networks()) {
+        if (n.name() == critic) return std::vector<float>(n.params().begin(), n.params().end());
+      }
+      ADD_FAILURE() << "no " << critic;
+      return std::vector<float>{};
+    };
+    const std::vector<float> before = params(core.ToCheckpoint());
+    EXPECT_FALSE(testing::Round(core, 0).empty());
+    const std::vector<float> after = params(core.ToCheckpoint());
+    double largest = 0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+      largest = std::max(largest, std::abs(double(after[i]) - before[i]));
+    }
+    return largest;
+  };
+  for (const char* algo : {"ppo", "mappo"}) {
+    EXPECT_GT(critic_move(algo, "0.5"), 2e-4) << algo;
+    EXPECT_LT(critic_move(algo, "1e-12"), 1e-6) << algo;
+  }
+}
+
+// gail.reward_clip bounds r_I = log D from below: with -0.01 the round's mean r_I is at least
+// -0.01, where the default (-10) leaves a fresh discriminator's log D (about log 1/2) in it.
+TEST(GailRewardClip, TheConfiguredClipBoundsTheIntrinsicReward) {
+  auto lowest_mean_intrinsic = [](const char* clip) {
+    LearnerCore core(WithAlgorithm(
+        SmallConfig(std::string("gail { expert_buffer_episodes: 4 reward_clip: ") + clip + " }"),
+        "dppoil"));
+    testing::FillExpert(core);
+    const std::vector<UpdateStats> stats = testing::Round(core, 0);
+    EXPECT_FALSE(stats.empty());
+    double lowest = 0;
+    for (const auto& st : stats) lowest = std::min(lowest, st.Get("intrinsic_reward"));
+    return lowest;
+  };
+  EXPECT_GE(lowest_mean_intrinsic("-0.01"), -0.01);
+  EXPECT_LT(lowest_mean_intrinsic("-10"), -0.1);
+}
+
 // episodes/s counts the episodes of this process only: a learner resumed at 2 episodes that
 // reaches 4 in 4 s ran 0.5 episodes/s.
 TEST(RoundMetricsAfterResume, EpisodesPerSecondCountsOnlyThisProcesssEpisodes) {
