@@ -820,6 +820,70 @@ TEST(GailRewardClip, TheConfiguredClipBoundsTheIntrinsicReward) {
   EXPECT_LT(lowest_mean_intrinsic("-10"), -0.1);
 }
 
+// ddpg.tau is the Polyak rate the learners use: at 1 every target network equals its online
+// network after the round (one gradient step), at 0 it is still the initial copy.
+TEST(OffPolicyTargets, TauIsTheConfiguredPolyakRate) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    for (const char* tau : {"1", "0"}) {
+      const config::RunConfig cfg = WithAlgorithm(
+          SmallConfig(std::string("exploration { warmup_transitions: 0 } ddpg { minibatch: 8 "
+                                  "maddpg_minibatch: 8 gradient_steps_ratio: 0.05 tau: ") +
+                      tau + " }"),
+          algo);
+      LearnerCore core(cfg);
+      const checkpoint::Checkpoint before = core.ToCheckpoint();
+      ASSERT_FALSE(testing::Round(core, 0).empty()) << algo;
+      const checkpoint::Checkpoint after = core.ToCheckpoint();
+      for (int a = 0; a < after.agents_size(); ++a) {
+        for (const char* name : {"critic", "flight", "alloc"}) {
+          const std::string target = std::string("target_") + name;
+          ASSERT_NE(Params(after, a, name), Params(before, a, name)) << algo << " " << name;
+          if (std::string(tau) == "1") {
+            EXPECT_EQ(Params(after, a, target), Params(after, a, name)) << algo << " " << target;
+          } else {
+            EXPECT_EQ(Params(after, a, target), Params(before, a, target)) << algo << " " << target;
+          }
+        }
+      }
+    }
+  }
+}
+
+// mappo.critic_hidden sizes the central critic (not network.hidden, the actors' width).
+TEST(MappoUpdate, CentralCriticHasCriticHiddenUnits) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig("mappo { critic_hidden: 16 }"), "mappo");
+  const checkpoint::Checkpoint c = LearnerCore(cfg).ToCheckpoint();
+  const sim::SimParams p = config::ToSimParams(cfg);
+  const nn::Mlp<float> expected(
+      LayerSizes(p.num_uavs * p.ObsDim(), 16, cfg.network().layers(), p.num_uavs));
+  int found = 0;
+  for (const auto& n : c.algorithm_state().networks()) {
+    if (n.name() != "central_critic") continue;
+    ++found;
+    EXPECT_EQ(static_cast<std::size_t>(n.params_size()), expected.num_params());
+  }
+  EXPECT_EQ(found, 1);
+}
+
+// ddpg.maddpg_preactivation_l2 reaches MADDPG's actors: with 0 and with 0.1 the same round trains
+// different actors (the penalty pulls on the pre-activations) and the same first critic step.
+TEST(MaddpgUpdate, PreactivationPenaltyIsTheConfigured) {
+  auto train = [](const char* l2) {
+    LearnerCore core(WithAlgorithm(
+        SmallConfig(std::string("exploration { warmup_transitions: 0 } ddpg { minibatch: 1000 "
+                                "maddpg_minibatch: 8 gradient_steps_ratio: 0.05 "
+                                "maddpg_preactivation_l2: ") +
+                    l2 + " }"),
+        "maddpg"));
+    EXPECT_FALSE(testing::Round(core, 0).empty());
+    return core.ToCheckpoint();
+  };
+  const checkpoint::Checkpoint off = train("0"), on = train("0.1");
+  EXPECT_EQ(Params(off, 0, "critic"), Params(on, 0, "critic"));
+  EXPECT_NE(Params(off, 0, "flight"), Params(on, 0, "flight"));
+  EXPECT_NE(Params(off, 0, "alloc"), Params(on, 0, "alloc"));
+}
+
 // episodes/s counts the episodes of this process only: a learner resumed at 2 episodes that
 // reaches 4 in 4 s ran 0.5 episodes/s.
 TEST(RoundMetricsAfterResume, EpisodesPerSecondCountsOnlyThisProcesssEpisodes) {
