@@ -159,5 +159,64 @@ TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {
   EXPECT_DOUBLE_EQ(std::stod(values[values.size() - 1]), std::round(m.update_s * 1e6) / 1e6);
 }
 
+// The terminal's progress line: each figure of the round in its place, the policy figures of
+// the method's family (PPO's value loss, KLs and entropies; DDPG's Q loss, Q and steps) and
+// DPPOIL's discriminator accuracy and alpha.
+TEST(ProgressLine, EachFigureOfTheRoundInItsPlace) {
+  RoundMetrics m;
+  m.episodes = 120;
+  m.episodes_per_s = 12.34;
+  m.version = 7;
+  m.episode_means.assign(kNumEpisodeFields, 0.0);
+  m.episode_means[kExtrinsicReturn] = -5.25;
+  m.episode_means[kOffloads] = 42.5;
+  m.episode_means[kViolations] = 3.0;
+  m.policy_lag_mean = 0.5;
+  m.policy_lag_max = 1;
+  m.drops = 2;
+  UpdateStats ppo;
+  ppo.Set("value_loss", 0.125);
+  ppo.Set("approx_kl_flight", 0.01);
+  ppo.Set("approx_kl_alloc", 0.002);
+  ppo.Set("entropy_flight", 1.5);
+  ppo.Set("entropy_alloc", -2.25);
+  m.mean_stats = ppo;
+  EXPECT_EQ(ProgressLine(m, 400),
+            "episodes 120/400  12.3 ep/s  v7  return -5.2  offloads 42.5  viol 3.0  vloss 0.125  "
+            "kl 0.01/0.002  ent 1.50/-2.25  lag 0.50/1  drops 2");
+  UpdateStats dppoil = ppo;
+  dppoil.Set("disc_accuracy", 0.75);
+  dppoil.Set("alpha", 0.5);
+  m.mean_stats = dppoil;
+  EXPECT_EQ(ProgressLine(m, 400),
+            "episodes 120/400  12.3 ep/s  v7  return -5.2  offloads 42.5  viol 3.0  vloss 0.125  "
+            "kl 0.01/0.002  ent 1.50/-2.25  D-acc 0.75  alpha 0.50  lag 0.50/1  drops 2");
+  UpdateStats ddpg;
+  ddpg.Set("critic_loss", 2.5);
+  ddpg.Set("actor_q", -1.75);
+  ddpg.Set("gradient_steps", 48);
+  m.mean_stats = ddpg;
+  EXPECT_EQ(ProgressLine(m, 400),
+            "episodes 120/400  12.3 ep/s  v7  return -5.2  offloads 42.5  viol 3.0  qloss 2.5  "
+            "Q -1.75  steps 48  lag 0.50/1  drops 2");
+}
+
+// UpdateStats keeps one value a name: setting it again replaces it; an unmeasured name is refused
+// naming it.
+TEST(UpdateStatsFigures, SetReplacesAndGetRefusesAnUnknownName) {
+  UpdateStats s;
+  s.Set("value_loss", 1.0);
+  s.Set("value_loss", 2.0);
+  EXPECT_EQ(s.values().size(), 1u);
+  EXPECT_EQ(s.Get("value_loss"), 2.0);
+  EXPECT_FALSE(s.Has("alpha"));
+  try {
+    s.Get("alpha");
+    ADD_FAILURE() << "no throw";
+  } catch (const std::out_of_range& e) {
+    EXPECT_NE(std::string(e.what()).find("'alpha'"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace uavmec::rl
