@@ -884,6 +884,39 @@ TEST(MaddpgUpdate, PreactivationPenaltyIsTheConfigured) {
   EXPECT_NE(Params(off, 0, "alloc"), Params(on, 0, "alloc"));
 }
 
+// Without an RNG (evaluation, LearnedPolicy) a stochastic actor acts with its distributions'
+// means: the flight head's output on the normalised observation, and alpha / sum(alpha) of the
+// allocation head's concentrations; with one it samples around them.
+TEST(StochasticActor, WithoutAnRngActsWithTheGaussianAndDirichletMeans) {
+  const int obs_dim = 6, alloc_dim = 4, batch = 3;
+  Actor actor(obs_dim, alloc_dim, 8, 2);
+  Rng init(5), data(6);
+  actor.Init(init, -0.5);
+  Eigen::MatrixXf obs(obs_dim, batch), seen(obs_dim, 20);
+  for (int i = 0; i < seen.size(); ++i) seen.data()[i] = static_cast<float>(data.Uniform(-3, 5));
+  for (int i = 0; i < obs.size(); ++i) obs.data()[i] = static_cast<float>(data.Uniform(-3, 5));
+  actor.obs_norm().Update(seen);
+  Eigen::MatrixXf obs_n;
+  actor.obs_norm().Normalize(obs, &obs_n);
+  const Eigen::MatrixXf mean = actor.flight().Forward(obs_n);
+  Eigen::MatrixXf alpha;
+  nn::Dirichlet<float>::Concentrations(actor.alloc().Forward(obs_n), &alpha);
+  Eigen::MatrixXf flight(kFlightDim, batch), alloc(alloc_dim, batch);
+  actor.Act(obs.data(), batch, nullptr, flight.data(), alloc.data(), nullptr, nullptr);
+  for (int i = 0; i < batch; ++i) {
+    for (int d = 0; d < kFlightDim; ++d) EXPECT_EQ(flight(d, i), mean(d, i));
+    const float total = alpha.col(i).sum();
+    for (int k = 0; k < alloc_dim; ++k) EXPECT_NEAR(alloc(k, i), alpha(k, i) / total, 1e-6f);
+  }
+  Rng rng(7);
+  Eigen::MatrixXf sampled_flight(kFlightDim, batch), sampled_alloc(alloc_dim, batch);
+  std::vector<float> logp_f(batch), logp_a(batch);
+  actor.Act(obs.data(), batch, &rng, sampled_flight.data(), sampled_alloc.data(), logp_f.data(),
+            logp_a.data());
+  EXPECT_NE(sampled_flight, mean);
+  EXPECT_GT((sampled_alloc - alloc).cwiseAbs().maxCoeff(), 1e-3f);
+}
+
 // episodes/s counts the episodes of this process only: a learner resumed at 2 episodes that
 // reaches 4 in 4 s ran 0.5 episodes/s.
 TEST(RoundMetricsAfterResume, EpisodesPerSecondCountsOnlyThisProcesssEpisodes) {
