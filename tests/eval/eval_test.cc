@@ -5,6 +5,9 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "eval/evaluator.h"
 #include "eval/plot.h"
@@ -24,6 +27,64 @@ TEST(Summarize, MeanStdAndStudentTInterval) {
   // t_{0.975, 4} = 2.7764451
   EXPECT_NEAR(s.ci_high - s.mean, 2.7764451 * std::sqrt(2.5) / std::sqrt(5.0), 1e-6);
   EXPECT_NEAR(s.mean - s.ci_low, s.ci_high - s.mean, 1e-12);
+}
+
+// One value has no spread: its interval is the value itself.
+TEST(Summarize, OneValueIsItsOwnInterval) {
+  const Summary s = Summarize({2.5});
+  EXPECT_EQ(s.mean, 2.5);
+  EXPECT_EQ(s.std, 0.0);
+  EXPECT_EQ(s.ci_low, 2.5);
+  EXPECT_EQ(s.ci_high, 2.5);
+}
+
+// uavmec_eval's report of two episodes of two UAVs, by hand: per UAV and in total (the UAVs'
+// episode figures summed, the average delay of the sums), each as mean and t-interval
+// (t_{0.975, 1} = 12.7062 for two values).
+TEST(Report, JsonAndTableCarryEachUavsAndTheTotalFigures) {
+  EvalResult r;
+  r.num_uavs = 2;
+  auto stats = [](int offloads, double delay, double e_move, double e_comp) {
+    sim::EpisodeStats s;
+    s.offloads = offloads;
+    s.delay_total = delay;
+    s.e_move = e_move;
+    s.e_comp = e_comp;
+    return s;
+  };
+  r.episodes = {{stats(3, 6, 10, 2), stats(1, 1, 4, 1)}, {stats(5, 5, 12, 3), stats(0, 0, 6, 0)}};
+  const ReportMeta meta{"expert", "", 9, 0xabcdef};
+  const json j = json::parse(ReportJson(r, meta));
+  EXPECT_EQ(j["policy"], "expert");
+  EXPECT_EQ(j["seed"], 9);
+  EXPECT_EQ(j["config_hash"], "0000000000abcdef");
+  EXPECT_EQ(j["episodes"], 2);
+  const double t = 12.706204736;
+  EXPECT_DOUBLE_EQ(j["per_uav"][0]["offloads"]["mean"].get<double>(), 4.0);
+  EXPECT_NEAR(j["per_uav"][0]["offloads"]["ci95"][1].get<double>(), 4.0 + t * 1.0, 1e-6);
+  EXPECT_DOUBLE_EQ(j["per_uav"][1]["offloads"]["mean"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["per_uav"][1]["E_total"]["mean"].get<double>(), 5.5);    // 5 and 6
+  EXPECT_DOUBLE_EQ(j["per_uav"][0]["avg_delay"]["mean"].get<double>(), 1.5);  // 2 and 1
+  EXPECT_DOUBLE_EQ(j["total"]["offloads"]["mean"].get<double>(), 4.5);        // 4 and 5
+  EXPECT_DOUBLE_EQ(j["total"]["avg_delay"]["mean"].get<double>(), 1.375);     // 7/4 and 5/5
+  EXPECT_DOUBLE_EQ(j["total"]["E_move"]["mean"].get<double>(), 16.0);         // 14 and 18
+  EXPECT_DOUBLE_EQ(j["total"]["E_comp"]["mean"].get<double>(), 3.0);          // 3 and 3
+  EXPECT_DOUBLE_EQ(j["total"]["E_comp"]["std"].get<double>(), 0.0);
+  const std::string table = ReportTable(r, meta);
+  std::istringstream lines(table);
+  std::string first, header, offloads;
+  std::getline(lines, first);
+  std::getline(lines, header);
+  std::getline(lines, offloads);
+  EXPECT_EQ(first.rfind("policy expert, 2 episodes, seed 9", 0), 0u) << table;
+  std::istringstream h(header), o(offloads);
+  std::vector<std::string> htok, otok;
+  for (std::string w; h >> w;) htok.push_back(w);
+  for (std::string w; o >> w;) otok.push_back(w);
+  EXPECT_EQ(htok, (std::vector<std::string>{"metric", "uav", "0", "uav", "1", "total"}));
+  EXPECT_EQ(otok, (std::vector<std::string>{"offloads", "4", "+-", "12.7", "0.5", "+-", "6.35",
+                                            "4.5", "+-", "6.35"}))
+      << table;
 }
 
 TEST(Evaluate, ExpertServesMoreThanRandomOnTheSameTasks) {
