@@ -269,5 +269,145 @@ TEST(SampleJson, StatusIsWhole) {
   EXPECT_FLOAT_EQ(j["policy_lag_mean"].get<float>(), 0.5f);
 }
 
+// echo prints the status topics and RunInfo whole: each key holds its own field (every numeric
+// field set to a distinct value), the booleans, strings and the incarnation as text.
+TEST(SampleJson, EachKeyHoldsItsOwnField) {
+  uavmec_LearnerStatus s;
+  std::memset(&s, 0, sizeof s);
+  s.version = 101;
+  s.episodes = 102;
+  s.env_steps = 103;
+  s.trajectories = 104;
+  s.expert_samples = 105;
+  s.expert_capacity = 106;
+  s.dropped_stale = 107;
+  s.dropped_future = 108;
+  s.dropped_dims = 109;
+  s.dropped_range = 110;
+  s.dropped_non_finite = 111;
+  s.dropped_run = 112;
+  s.dropped_incomplete_world = 113;
+  s.fragment_gaps = 114;
+  s.dropped_duplicate = 115;
+  s.dropped_impostor = 116;
+  s.dropped_expert = 117;
+  s.dropped_expert_overflow = 118;
+  s.policy_lag_max = 119;
+  s.fallback_slots = 120;
+  s.waiting_batch = 121;
+  s.policy_lag_mean = 0.25f;
+  s.expert_full = true;
+  s.finished = true;
+  s.incarnation = 0x12ull;
+  std::strcpy(s.process_id, "learner@h:1");
+  std::strcpy(s.run_id, "r");
+  {
+    const nlohmann::ordered_json j = ToJson(s);
+    EXPECT_EQ(j["version"], 101) << "version";
+    EXPECT_EQ(j["episodes"], 102) << "episodes";
+    EXPECT_EQ(j["env_steps"], 103) << "env_steps";
+    EXPECT_EQ(j["trajectories"], 104) << "trajectories";
+    EXPECT_EQ(j["expert_samples"], 105) << "expert_samples";
+    EXPECT_EQ(j["expert_capacity"], 106) << "expert_capacity";
+    EXPECT_EQ(j["dropped_stale"], 107) << "dropped_stale";
+    EXPECT_EQ(j["dropped_future"], 108) << "dropped_future";
+    EXPECT_EQ(j["dropped_dims"], 109) << "dropped_dims";
+    EXPECT_EQ(j["dropped_range"], 110) << "dropped_range";
+    EXPECT_EQ(j["dropped_non_finite"], 111) << "dropped_non_finite";
+    EXPECT_EQ(j["dropped_run"], 112) << "dropped_run";
+    EXPECT_EQ(j["dropped_incomplete_world"], 113) << "dropped_incomplete_world";
+    EXPECT_EQ(j["fragment_gaps"], 114) << "fragment_gaps";
+    EXPECT_EQ(j["dropped_duplicate"], 115) << "dropped_duplicate";
+    EXPECT_EQ(j["dropped_impostor"], 116) << "dropped_impostor";
+    EXPECT_EQ(j["dropped_expert"], 117) << "dropped_expert";
+    EXPECT_EQ(j["dropped_expert_overflow"], 118) << "dropped_expert_overflow";
+    EXPECT_EQ(j["policy_lag_max"], 119) << "policy_lag_max";
+    EXPECT_EQ(j["fallback_slots"], 120) << "fallback_slots";
+    EXPECT_EQ(j["waiting_batch"], 121) << "waiting_batch";
+    EXPECT_EQ(j["policy_lag_mean"], 0.25);
+    EXPECT_EQ(j["expert_full"], true);
+    EXPECT_EQ(j["reproducible"], false);
+    EXPECT_EQ(j["finished"], true);
+    EXPECT_EQ(j["incarnation"], "0000000000000012");
+    EXPECT_EQ(j["process_id"], "learner@h:1");
+    EXPECT_EQ(j["run_id"], "r");
+  }
+  uavmec_WorkerStatus w;
+  std::memset(&w, 0, sizeof w);
+  w.group = 201;
+  w.uav = 202;
+  w.episode = 203;
+  w.version = 204;
+  w.timeouts = 205;
+  w.batches = 206;
+  std::strcpy(w.waiting_for, "weights v3");
+  {
+    const nlohmann::ordered_json j = ToJson(w);
+    EXPECT_EQ(j["group"], 201) << "group";
+    EXPECT_EQ(j["uav"], 202) << "uav";
+    EXPECT_EQ(j["episode"], 203) << "episode";
+    EXPECT_EQ(j["version"], 204) << "version";
+    EXPECT_EQ(j["timeouts"], 205) << "timeouts";
+    EXPECT_EQ(j["batches"], 206) << "batches";
+    EXPECT_EQ(j["waiting_for"], "weights v3");
+  }
+  uavmec_RunInfo r;
+  std::memset(&r, 0, sizeof r);
+  r.protocol_version = 301;
+  r.config_hash = 302;
+  r.num_uavs = 303;
+  r.obs_dim = 304;
+  r.flight_dim = 305;
+  r.alloc_dim = 306;
+  r.slots = 307;
+  r.replicas = 308;
+  r.groups = 309;
+  r.sync_lag = 310;
+  r.actor_kind = 311;
+  r.flight_params = 312;
+  r.alloc_params = 313;
+  r.resumed_version = 314;
+  r.sync_mode = true;
+  std::strcpy(r.learner_id, "learner@h:2");
+  std::strcpy(r.config_text, "run { }");
+  {
+    const nlohmann::ordered_json j = ToJson(r);
+    EXPECT_EQ(j["protocol_version"], 301) << "protocol_version";
+    EXPECT_EQ(j["config_hash"], 302) << "config_hash";
+    EXPECT_EQ(j["num_uavs"], 303) << "num_uavs";
+    EXPECT_EQ(j["obs_dim"], 304) << "obs_dim";
+    EXPECT_EQ(j["flight_dim"], 305) << "flight_dim";
+    EXPECT_EQ(j["alloc_dim"], 306) << "alloc_dim";
+    EXPECT_EQ(j["slots"], 307) << "slots";
+    EXPECT_EQ(j["replicas"], 308) << "replicas";
+    EXPECT_EQ(j["groups"], 309) << "groups";
+    EXPECT_EQ(j["sync_lag"], 310) << "sync_lag";
+    EXPECT_EQ(j["actor_kind"], 311) << "actor_kind";
+    EXPECT_EQ(j["flight_params"], 312) << "flight_params";
+    EXPECT_EQ(j["alloc_params"], 313) << "alloc_params";
+    EXPECT_EQ(j["resumed_version"], 314) << "resumed_version";
+    EXPECT_EQ(j["sync_mode"], true);
+    EXPECT_EQ(j["learner_id"], "learner@h:2");
+    EXPECT_EQ(j["config_text"], "run { }");
+  }
+  double positions[] = {1.5, -2.5, 3.5, 4.5};
+  uavmec_UavState u;
+  std::memset(&u, 0, sizeof u);
+  u.group = 1;
+  u.uav = 2;
+  u.episode = 3;
+  u.slot = 4;
+  u.replicas = 2;
+  u.positions._buffer = positions;
+  u.positions._length = 4;
+  const nlohmann::ordered_json j = ToJson(u);
+  EXPECT_EQ(j["group"], 1);
+  EXPECT_EQ(j["uav"], 2);
+  EXPECT_EQ(j["episode"], 3);
+  EXPECT_EQ(j["slot"], 4);
+  EXPECT_EQ(j["replicas"], 2);
+  EXPECT_EQ(j["positions"], nlohmann::ordered_json::array({1.5, -2.5, 3.5, 4.5}));
+}
+
 }  // namespace
 }  // namespace uavmec::monitor
