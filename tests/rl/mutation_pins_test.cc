@@ -917,6 +917,114 @@ TEST(StochasticActor, WithoutAnRngActsWithTheGaussianAndDirichletMeans) {
   EXPECT_GT((sampled_alloc - alloc).cwiseAbs().maxCoeff(), 1e-3f);
 }
 
+// The critic's targets are the GAE returns A + V. With lambda = 1 they are the discounted
+// returns themselves, whatever V is: rewards 1 and gamma 0.5 over 6-slot episodes give
+// 2 - 0.5^(5 - t) at slot t (1.96875 at slot 0, 1 at the last), with every value set to 3.
+TEST(PpoUpdate, CriticTargetsAreTheAdvantagesPlusTheValues) {
+  const config::RunConfig cfg = SmallConfig("ppo { gamma: 0.5 gae_lambda: 1 }");
+  const Trajectory t = UavZeroBatch(cfg);
+  PpoAgent agent = MakeAgent(cfg);
+  PpoStats stats;
+  agent.BeginUpdate({&t}, &stats);
+  agent.reward().setConstant(1.0f);
+  agent.values() = Eigen::RowVectorXf::Constant(agent.columns(), 3.0f);
+  agent.ComputeAdvantages(&stats);
+  const Eigen::RowVectorXf& returns = agent.returns();
+  ASSERT_EQ(returns.size(), agent.columns());
+  const int slots = cfg.scenario().slots();
+  for (int c = 0; c < returns.size(); ++c) {
+    const int slot = c % slots;
+    EXPECT_NEAR(returns[c], 2.0 - std::pow(0.5, slots - 1 - slot), 1e-5) << "column " << c;
+  }
+}
+
+// MAPPO's central critic draws its minibatches from its own stream: with one minibatch an epoch
+// is one step on the whole batch, so a different stream (another order of the same columns)
+// must give the same step up to float rounding, as long as each observation keeps its own
+// target.
+TEST(MappoUpdate, CriticTargetsAreShuffledWithTheirObservations) {
+  const config::RunConfig cfg =
+      WithAlgorithm(SmallConfig("ppo { epochs: 1 minibatches: 1 }"), "mappo");
+  LearnerCore plain(cfg), reshuffled(cfg);
+  checkpoint::Checkpoint c = plain.ToCheckpoint();
+  ASSERT_GT(c.algorithm_state().rng_state_size(), 0);
+  c.mutable_algorithm_state()->set_rng_state(0, c.algorithm_state().rng_state(0) ^ 0x5a5a5a5aull);
+  reshuffled.Restore(c);
+  const std::vector<Trajectory> batch = Rollout(plain, 0);
+  for (const Trajectory& t : batch) {
+    plain.AddTrajectory(t);
+    reshuffled.AddTrajectory(t);
+  }
+  ASSERT_FALSE(plain.UpdateReady().empty());
+  ASSERT_FALSE(reshuffled.UpdateReady().empty());
+  auto critic = [](const checkpoint::Checkpoint& k) {
+    for (const auto& n : k.algorithm_state().networks()) {
+      if (n.name() == "central_critic") {
+        return std::vector<float>(n.params().begin(), n.params().end());
+      }
+    }
+    return std::vector<float>{};
+  };
+  const std::vector<float> before = critic(c), a = critic(plain.ToCheckpoint()),
+                           b = critic(reshuffled.ToCheckpoint());
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_FALSE(a.empty());
+  double moved = 0, apart = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    moved = std::max(moved, std::abs(double(a[i]) - before[i]));
+    apart = std::max(apart, std::abs(double(a[i]) - b[i]));
+  }
+  EXPECT_GT(moved, 1e-4);
+  EXPECT_LT(apart, 1e-6) << "the step moved parameters by up to " << moved;
+}
+
+// DDPG's and MADDPG's critic target bootstraps from Q'(o', mu'(o')) with the TARGET actor: on
+// 6-slot episodes (most transitions not terminal), target flight and allocation actors shifted
+// before the round change the critic's step.
+TEST(OffPolicyTargets, TheTargetActorChoosesTheBootstrapAction) {
+  for (const char* algo : {"ddpg", "maddpg"}) {
+    for (const char* target : {"target_flight", "target_alloc"}) {
+      const config::RunConfig cfg = WithAlgorithm(
+          SmallConfig("exploration { warmup_transitions: 0 } "
+                      "ddpg { minibatch: 8 maddpg_minibatch: 8 gradient_steps_ratio: 0.05 }"),
+          algo);
+      LearnerCore plain(cfg), shifted(cfg);
+      checkpoint::Checkpoint c = plain.ToCheckpoint();
+      for (int a = 0; a < c.agents_size(); ++a) {
+        for (float& w : *FindNetwork(&c, a, target)->mutable_params()) w += 0.5f;
+      }
+      shifted.Restore(c);
+      for (const Trajectory& t : Rollout(plain, 0)) {
+        plain.AddTrajectory(t);
+        shifted.AddTrajectory(t);
+      }
+      ASSERT_FALSE(plain.UpdateReady().empty()) << algo;
+      ASSERT_FALSE(shifted.UpdateReady().empty()) << algo;
+      EXPECT_NE(Params(plain.ToCheckpoint(), 0, "critic"),
+                Params(shifted.ToCheckpoint(), 0, "critic"))
+          << algo << " " << target;
+    }
+  }
+}
+
+// A shared DDPG agent's replay takes every UAV's transitions, so its warm-up is
+// exploration.warmup_transitions per UAV: 20 x 4 = 80. A round adds 4 x 12 = 48: no gradient step
+// after the first round, steps after the second (96).
+TEST(DdpgUpdate, ASharedAgentsWarmupCountsEveryUavsTransitions) {
+  const config::RunConfig cfg = WithAlgorithm(
+      SmallConfig("network { share_parameters: true } exploration { warmup_transitions: 20 } "
+                  "ddpg { minibatch: 8 gradient_steps_ratio: 0.05 }"),
+      "ddpg");
+  LearnerCore core(cfg);
+  const std::vector<UpdateStats> first = testing::Round(core, 0);
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(first[0].Get("replay_size"), 48);
+  EXPECT_EQ(first[0].Get("gradient_steps"), 0);
+  const std::vector<UpdateStats> second = testing::Round(core, 1);
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_GT(second[0].Get("gradient_steps"), 0);
+}
+
 // episodes/s counts the episodes of this process only: a learner resumed at 2 episodes that
 // reaches 4 in 4 s ran 0.5 episodes/s.
 TEST(RoundMetricsAfterResume, EpisodesPerSecondCountsOnlyThisProcesssEpisodes) {
