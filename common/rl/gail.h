@@ -66,6 +66,8 @@ class GailDiscriminator {
   // The [expert | agent] pairs of the last step Train took, columns as they were fed to D: what
   // shows which agent pairs shared a minibatch.
   const Eigen::MatrixXf& last_minibatch() const { return mb_pairs_; }
+  // The gradient penalty's interpolates of that step, one per expert / agent pair.
+  const Eigen::MatrixXf& last_interpolates() const { return mb_interpolates_; }
   void SetLearningRate(double lr) { adam_.set_lr(lr); }
 
  private:

@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,6 +27,7 @@
 #include "rl/mappo.h"
 #include "rl/metrics.h"
 #include "rl/ppo.h"
+#include "rl/ppo_util.h"
 #include "rl_test_util.h"
 
 namespace uavmec::rl {
@@ -139,6 +142,67 @@ TEST(GailDiscriminatorMinibatches, AgentPairsAreDealtInAShuffledOrder) {
     if (pairs != std::vector<int>{4, 5, 6, 7}) ++seeds_not_last_four;
   }
   EXPECT_GT(seeds_not_last_four, 0);
+}
+
+// The gradient penalty is taken at random points between each expert pair and the agent pair
+// beside it in the minibatch (x = u e + (1 - u) a, u uniform in [0, 1]): every interpolate of the
+// last step lies on its segment, and their u spread over the interval.
+TEST(GailDiscriminatorPenalty, InterpolatesLieBetweenTheirExpertAndAgentPairs) {
+  const config::RunConfig cfg =
+      SmallConfig("gail { epochs: 1 gradient_penalty: 1 } ppo { minibatches: 1 }");
+  const sim::SimParams p = config::ToSimParams(cfg);
+  const int obs_dim = p.ObsDim(), alloc_dim = p.AllocDim(), n = 16;
+  Rng data(3);
+  Eigen::MatrixXf obs(obs_dim, n), flight(kFlightDim, n), alloc(alloc_dim, n);
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
+    alloc.col(i).setConstant(1.0f / alloc_dim);
+  }
+  flight.setConstant(-0.75f);  // the expert pairs fly (0.5, 0.5)
+  ExpertBuffer expert(obs_dim, alloc_dim, n);
+  AddExpertPairs(obs, alloc_dim, &expert);
+  nn::RunningMeanStd norm(obs_dim);
+  norm.Update(obs);
+  Rng init(11), rng(12);
+  GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
+  disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+  const Eigen::MatrixXf& pairs = disc.last_minibatch();
+  const Eigen::MatrixXf& x = disc.last_interpolates();
+  ASSERT_EQ(x.cols(), n);
+  ASSERT_EQ(pairs.cols(), 2 * n);
+  double u_min = 1, u_max = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::VectorXf e = pairs.col(i), a = pairs.col(n + i);
+    // The flight rows differ by 1.25 in every pair, so they give u; every row must agree.
+    const int row = obs_dim;
+    const double u = (double(x(row, i)) - a(row)) / (double(e(row)) - a(row));
+    EXPECT_GE(u, 0.0);
+    EXPECT_LE(u, 1.0);
+    for (int d = 0; d < x.rows(); ++d) {
+      EXPECT_NEAR(x(d, i), u * e(d) + (1 - u) * a(d), 1e-5) << "pair " << i << " row " << d;
+    }
+    u_min = std::min(u_min, u);
+    u_max = std::max(u_max, u);
+  }
+  EXPECT_LT(u_min, 0.3);
+  EXPECT_GT(u_max, 0.7);
+}
+
+// Fisher-Yates deals every order of the minibatch columns alike: 6,000 shuffles of three
+// columns give each of the 6 orders 1,000 +- 120 times (4 standard deviations), where an
+// off-by-one draw (Sattolo's cycles) gives only 2 of them.
+TEST(MinibatchShuffle, EveryOrderIsEquallyLikely) {
+  Rng rng(9);
+  std::map<std::vector<int>, int> seen;
+  for (int k = 0; k < 6000; ++k) {
+    std::vector<int> v = {0, 1, 2};
+    Shuffle(v, rng);
+    ++seen[v];
+  }
+  EXPECT_EQ(seen.size(), 6u);
+  for (const auto& [order, count] : seen) {
+    EXPECT_NEAR(count, 1000, 120) << order[0] << order[1] << order[2];
+  }
 }
 
 // The flight entropy bonus c H, dH/dlog_std = 1, widens the Gaussian. With c = 1000 it outweighs
@@ -915,6 +979,39 @@ TEST(StochasticActor, WithoutAnRngActsWithTheGaussianAndDirichletMeans) {
             logp_a.data());
   EXPECT_NE(sampled_flight, mean);
   EXPECT_GT((sampled_alloc - alloc).cwiseAbs().maxCoeff(), 1e-3f);
+}
+
+// Async MAPPO takes the complete world with the oldest trajectory first (the one closest to
+// going stale): with world X all at version 1 and world Y holding one version-0 trajectory,
+// learning from both at once equals learning from Y, then X, bit for bit.
+TEST(MappoUpdate, AsyncTakesTheWorldWithTheOldestTrajectoryFirst) {
+  const config::RunConfig cfg = WithAlgorithm(
+      SmallConfig("run { sync: false } ppo { max_policy_lag: 5 minibatches: 1 epochs: 1 }"),
+      "mappo");
+  auto start = [&] {
+    auto core = std::make_unique<LearnerCore>(cfg);
+    testing::Round(*core, 0);
+    return core;
+  };
+  auto both = start(), y_then_x = start(), x_then_y = start();
+  std::vector<Trajectory> x = Rollout(*both, 1), y = Rollout(*both, 2);
+  y[0].policy_version = 0;
+  for (const Trajectory& t : x) ASSERT_EQ(t.policy_version, 1);
+  for (const Trajectory& t : x) both->AddTrajectory(t);
+  for (const Trajectory& t : y) both->AddTrajectory(t);
+  ASSERT_FALSE(both->UpdateReady().empty());
+  both->UpdateReady();  // the second world, if the first call took one only
+  for (const Trajectory& t : y) y_then_x->AddTrajectory(t);
+  ASSERT_FALSE(y_then_x->UpdateReady().empty());
+  for (const Trajectory& t : x) y_then_x->AddTrajectory(t);
+  ASSERT_FALSE(y_then_x->UpdateReady().empty());
+  for (const Trajectory& t : x) x_then_y->AddTrajectory(t);
+  ASSERT_FALSE(x_then_y->UpdateReady().empty());
+  for (const Trajectory& t : y) x_then_y->AddTrajectory(t);
+  ASSERT_FALSE(x_then_y->UpdateReady().empty());
+  EXPECT_EQ(both->version(0), 3);
+  EXPECT_EQ(both->Weights(0).flight, y_then_x->Weights(0).flight);
+  EXPECT_NE(both->Weights(0).flight, x_then_y->Weights(0).flight);  // the order matters
 }
 
 // The critic's targets are the GAE returns A + V. With lambda = 1 they are the discounted
