@@ -1014,6 +1014,32 @@ TEST(MappoUpdate, AsyncTakesTheWorldWithTheOldestTrajectoryFirst) {
   EXPECT_NE(both->Weights(0).flight, x_then_y->Weights(0).flight);  // the order matters
 }
 
+// A trajectory stores its columns slot-major (slot t of replica r at t R + r); the PPO agent
+// lays each episode out contiguously (episode r's slot t at r T + t) for GAE. With two replicas
+// a replica-major reading would put other steps there.
+TEST(PpoUpdate, EachEpisodeIsLaidOutSlotBySlotFromTheSlotMajorTrajectory) {
+  const config::RunConfig cfg = SmallConfig();
+  const Trajectory t = UavZeroBatch(cfg);
+  ASSERT_GE(t.replicas, 2);
+  PpoAgent agent = MakeAgent(cfg);
+  PpoStats stats;
+  agent.BeginUpdate({&t}, &stats);
+  const int reps = t.replicas, slots = t.slots, od = t.obs_dim;
+  for (int r = 0; r < reps; ++r) {
+    for (int s = 0; s < slots; ++s) {
+      const int src = s * reps + r, dst = r * slots + s;
+      for (int i = 0; i < od; ++i) {
+        ASSERT_EQ(agent.raw_obs()(i, dst), t.obs[src * od + i]) << "replica " << r << " slot " << s;
+      }
+      for (int d = 0; d < kFlightDim; ++d) {
+        ASSERT_EQ(agent.flight()(d, dst), t.flight[src * kFlightDim + d]);
+      }
+      ASSERT_EQ(agent.alloc()(0, dst), t.alloc[src * t.alloc_dim]);
+      ASSERT_EQ(agent.reward()[dst], t.reward[src]);
+    }
+  }
+}
+
 // The critic's targets are the GAE returns A + V. With lambda = 1 they are the discounted
 // returns themselves, whatever V is: rewards 1 and gamma 0.5 over 6-slot episodes give
 // 2 - 0.5^(5 - t) at slot t (1.96875 at slot 0, 1 at the last), with every value set to 3.
