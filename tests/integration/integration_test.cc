@@ -101,6 +101,28 @@ TEST_F(Integration, AsyncRunReachesItsBudgetWithEveryUavDelivering) {
   for (const auto& sender : s["senders"]) EXPECT_GE(sender["accepted"].get<int>(), 1) << s.dump();
 }
 
+// The learner's --sync-lag reaches the workers through RunInfo (their config file does not set
+// it): with lag 1 batch b is played with weights version b - 1, which a worker's log
+// shows, and the run finishes without a drop.
+TEST_F(Integration, LearnersSyncLagReachesTheWorkersThroughRunInfo) {
+  const std::string cfg = Config("episodes: 40");
+  auto learner = Learner(cfg, "ppo", {"--sync-lag", "1"});
+  auto workers = Workers(cfg);
+  ExpectExit(*learner, 0, 90s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_TRUE(s["finished"].get<bool>());
+  EXPECT_EQ(s["version"], 10);
+  EXPECT_TRUE(s["drops"].empty()) << s.dump();
+  const std::string log = workers[0]->Log();
+  auto line_of = [&](const std::string& head) {
+    const std::size_t at = log.find(head);
+    return at == std::string::npos ? std::string() : log.substr(at, log.find('\n', at) - at);
+  };
+  EXPECT_NE(line_of("info: batch 2: ").find(" version 0 "), std::string::npos) << log;
+  EXPECT_NE(line_of("info: batch 3: ").find(" version 1 "), std::string::npos) << log;
+}
+
 // DPPOIL with the expert generator: the expert buffer fills over DDS, then learning proceeds.
 TEST_F(Integration, DppoilFillsTheExpertBufferFromTheExpertGenerator) {
   const std::string cfg = Config("episodes: 16");
