@@ -8,6 +8,7 @@
 #include <functional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace uavmec::config {
@@ -119,6 +120,24 @@ TEST(Config, RolloutHashIgnoresLearnerOnlyFields) {
   learner.mutable_run()->set_name("other");
   learner.mutable_ppo()->set_epochs(3);
   EXPECT_EQ(RolloutConfigHash(learner), RolloutConfigHash(base));
+  // Each learner-only section and run field on its own: a worker's config file need not repeat
+  // any of them.
+  const std::vector<std::pair<const char*, std::function<void(RunConfig*)>>> learner_only = {
+      {"ppo", [](RunConfig* c) { c->mutable_ppo()->set_clip_epsilon(0.3); }},
+      {"gail", [](RunConfig* c) { c->mutable_gail()->set_alpha(3); }},
+      {"mappo", [](RunConfig* c) { c->mutable_mappo()->set_critic_hidden(16); }},
+      {"ddpg", [](RunConfig* c) { c->mutable_ddpg()->set_tau(0.5); }},
+      {"run.algorithm", [](RunConfig* c) { c->mutable_run()->set_algorithm(config::Run::MADDPG); }},
+      {"run.checkpoint_every_updates",
+       [](RunConfig* c) { c->mutable_run()->set_checkpoint_every_updates(7); }},
+      {"run.stall_timeout_s", [](RunConfig* c) { c->mutable_run()->set_stall_timeout_s(9); }},
+  };
+  for (const auto& [what, change] : learner_only) {
+    RunConfig other = base;
+    change(&other);
+    EXPECT_NE(ConfigHash(other), ConfigHash(base)) << what;
+    EXPECT_EQ(RolloutConfigHash(other), RolloutConfigHash(base)) << what;
+  }
   RunConfig scenario = base;
   scenario.mutable_scenario()->set_num_sds(50);
   EXPECT_NE(RolloutConfigHash(scenario), RolloutConfigHash(base));

@@ -200,6 +200,19 @@ TEST(StatusBoard, EpisodesPerSecondOverTheWindow) {
   EXPECT_DOUBLE_EQ(board.EpisodesPerSecond("learner@h1:10"), 200 / (2 * kRateWindowS));
 }
 
+// A learner that restarts from an older checkpoint reports fewer episodes than the window
+// began with: the window starts again (rate 0 until it has passed), instead of a negative rate.
+TEST(StatusBoard, ALearnerGoingBackInEpisodesRestartsTheWindow) {
+  StatusBoard board;
+  board.OnLearner(Learner(300), 10.0);
+  board.OnLearner(Learner(500), 10.0 + 2 * kRateWindowS);
+  EXPECT_DOUBLE_EQ(board.EpisodesPerSecond("learner@h1:10"), 100 / kRateWindowS);
+  board.OnLearner(Learner(50), 10.0 + 2.5 * kRateWindowS);  // resumed from an older checkpoint
+  EXPECT_EQ(board.EpisodesPerSecond("learner@h1:10"), 0.0);
+  board.OnLearner(Learner(250), 10.0 + 4.5 * kRateWindowS);
+  EXPECT_DOUBLE_EQ(board.EpisodesPerSecond("learner@h1:10"), 100 / kRateWindowS);
+}
+
 TEST(StatusBoard, RenderShowsEveryProcessWithItsFigures) {
   StatusBoard board;
   board.OnLearner(Learner(480), 10.0);
