@@ -70,6 +70,31 @@ void AddExpertPairs(const Eigen::MatrixXf& obs, int alloc_dim, ExpertBuffer* exp
   ASSERT_EQ(expert->Add(s), 0);
 }
 
+// A discriminator's batch of n agent pairs: uniform observations in [-1, 1] (seed 3), every
+// flight component `flight`, the uniform allocation; as many expert pairs on the same
+// observations (AddExpertPairs) and the policy's normaliser fitted to them.
+struct DiscriminatorData {
+  DiscriminatorData(const config::RunConfig& cfg, int n, float flight_value)
+      : obs_dim(config::ToSimParams(cfg).ObsDim()),
+        alloc_dim(config::ToSimParams(cfg).AllocDim()),
+        obs(obs_dim, n),
+        flight(Eigen::MatrixXf::Constant(kFlightDim, n, flight_value)),
+        alloc(Eigen::MatrixXf::Constant(alloc_dim, n, 1.0f / alloc_dim)),
+        expert(obs_dim, alloc_dim, n),
+        norm(obs_dim) {
+    Rng data(3);
+    for (int i = 0; i < n; ++i) {
+      for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
+    }
+    AddExpertPairs(obs, alloc_dim, &expert);
+    norm.Update(obs);
+  }
+  int obs_dim, alloc_dim;
+  Eigen::MatrixXf obs, flight, alloc;
+  ExpertBuffer expert;
+  nn::RunningMeanStd norm;
+};
+
 // gail.skip_accuracy: while D already tells the batch's expert from its agent pairs more often
 // than this, the update takes no step (steps_skipped = 1, weights as they were); at 1 it always
 // steps. Expert pairs (flight 0.5) and agent pairs (flight -0.5) here are told apart by half of
@@ -78,23 +103,11 @@ TEST(GailDiscriminatorSkip, AnAccurateEnoughDiscriminatorTakesNoStep) {
   auto train = [](double skip_accuracy, DiscriminatorFigures* figures) {
     config::RunConfig cfg = SmallConfig();
     cfg.mutable_gail()->set_skip_accuracy(skip_accuracy);
-    const sim::SimParams p = config::ToSimParams(cfg);
-    const int obs_dim = p.ObsDim(), alloc_dim = p.AllocDim(), n = 12;
-    Rng data(3);
-    Eigen::MatrixXf obs(obs_dim, n), flight(kFlightDim, n), alloc(alloc_dim, n);
-    for (int i = 0; i < n; ++i) {
-      for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
-      alloc.col(i).setConstant(1.0f / alloc_dim);
-    }
-    flight.setConstant(-0.5f);
-    ExpertBuffer expert(obs_dim, alloc_dim, n);
-    AddExpertPairs(obs, alloc_dim, &expert);
-    nn::RunningMeanStd norm(obs_dim);
-    norm.Update(obs);
+    const DiscriminatorData b(cfg, 12, -0.5f);
     Rng init(11), rng(12);
-    GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
+    GailDiscriminator disc(cfg, b.obs_dim, b.alloc_dim, init);
     const std::vector<float> before = Copy(disc.Network().mlp->params());
-    *figures = disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+    *figures = disc.Train(b.obs, b.obs, b.flight, b.alloc, b.expert, b.norm, rng);
     return Copy(disc.Network().mlp->params()) != before;
   };
   DiscriminatorFigures skipped, stepped;
@@ -112,25 +125,15 @@ TEST(GailDiscriminatorSkip, AnAccurateEnoughDiscriminatorTakesNoStep) {
 // pairs 4-7.
 TEST(GailDiscriminatorMinibatches, AgentPairsAreDealtInAShuffledOrder) {
   const config::RunConfig cfg = SmallConfig("gail { epochs: 1 } ppo { minibatches: 2 }");
-  const sim::SimParams p = config::ToSimParams(cfg);
-  const int obs_dim = p.ObsDim(), alloc_dim = p.AllocDim(), n = 8, m = n / 2;
-  Rng data(3);
-  Eigen::MatrixXf obs(obs_dim, n), flight(kFlightDim, n), alloc(alloc_dim, n);
-  for (int i = 0; i < n; ++i) {
-    for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
-    flight(0, i) = 0.1f * static_cast<float>(i);
-    flight(1, i) = 0.0f;
-    alloc.col(i).setConstant(1.0f / alloc_dim);
-  }
-  ExpertBuffer expert(obs_dim, alloc_dim, n);
-  AddExpertPairs(obs, alloc_dim, &expert);
-  nn::RunningMeanStd norm(obs_dim);
-  norm.Update(obs);
+  const int n = 8, m = n / 2;
+  DiscriminatorData b(cfg, n, 0.0f);
+  for (int i = 0; i < n; ++i) b.flight(0, i) = 0.1f * static_cast<float>(i);
+  const int obs_dim = b.obs_dim;
   int seeds_not_last_four = 0;
   for (int seed = 1; seed <= 10; ++seed) {
     Rng init(11), rng(static_cast<std::uint64_t>(seed));
-    GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
-    disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+    GailDiscriminator disc(cfg, obs_dim, b.alloc_dim, init);
+    disc.Train(b.obs, b.obs, b.flight, b.alloc, b.expert, b.norm, rng);
     const Eigen::MatrixXf& last = disc.last_minibatch();
     ASSERT_EQ(last.cols(), 2 * m);
     std::vector<int> pairs;
@@ -150,22 +153,12 @@ TEST(GailDiscriminatorMinibatches, AgentPairsAreDealtInAShuffledOrder) {
 TEST(GailDiscriminatorPenalty, InterpolatesLieBetweenTheirExpertAndAgentPairs) {
   const config::RunConfig cfg =
       SmallConfig("gail { epochs: 1 gradient_penalty: 1 } ppo { minibatches: 1 }");
-  const sim::SimParams p = config::ToSimParams(cfg);
-  const int obs_dim = p.ObsDim(), alloc_dim = p.AllocDim(), n = 16;
-  Rng data(3);
-  Eigen::MatrixXf obs(obs_dim, n), flight(kFlightDim, n), alloc(alloc_dim, n);
-  for (int i = 0; i < n; ++i) {
-    for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
-    alloc.col(i).setConstant(1.0f / alloc_dim);
-  }
-  flight.setConstant(-0.75f);  // the expert pairs fly (0.5, 0.5)
-  ExpertBuffer expert(obs_dim, alloc_dim, n);
-  AddExpertPairs(obs, alloc_dim, &expert);
-  nn::RunningMeanStd norm(obs_dim);
-  norm.Update(obs);
+  const int n = 16;
+  const DiscriminatorData b(cfg, n, -0.75f);  // the expert pairs fly (0.5, 0.5)
+  const int obs_dim = b.obs_dim;
   Rng init(11), rng(12);
-  GailDiscriminator disc(cfg, obs_dim, alloc_dim, init);
-  disc.Train(obs, obs, flight, alloc, expert, norm, rng);
+  GailDiscriminator disc(cfg, obs_dim, b.alloc_dim, init);
+  disc.Train(b.obs, b.obs, b.flight, b.alloc, b.expert, b.norm, rng);
   const Eigen::MatrixXf& pairs = disc.last_minibatch();
   const Eigen::MatrixXf& x = disc.last_interpolates();
   ASSERT_EQ(x.cols(), n);
@@ -478,6 +471,15 @@ checkpoint::Network* FindNetwork(checkpoint::Checkpoint* c, int a, const std::st
 std::vector<float> Params(checkpoint::Checkpoint c, int a, const std::string& name) {
   const checkpoint::Network* n = FindNetwork(&c, a, name);
   return n ? std::vector<float>(n->params().begin(), n->params().end()) : std::vector<float>{};
+}
+
+// MAPPO's central critic in a checkpoint (kept beside the agents, in the algorithm's state).
+std::vector<float> CentralCriticParams(const checkpoint::Checkpoint& c) {
+  for (const auto& n : c.algorithm_state().networks()) {
+    if (n.name() == "central_critic") return {n.params().begin(), n.params().end()};
+  }
+  ADD_FAILURE() << "no central_critic";
+  return {};
 }
 
 // DDPG's target is y = scale r + gamma (1 - done) Q'(o', mu'(o')): with one-slot episodes every
@@ -840,16 +842,8 @@ TEST(ValueLoss, ValueCoefScalesTheCriticsGradient) {
         SmallConfig(std::string("ppo { epochs: 1 minibatches: 1 value_coef: ") + coef + " }"),
         algo);
     LearnerCore core(cfg);
-    const std::string critic = std::string(algo) == "mappo" ? "central_critic" : "critic";
     auto params = [&](const checkpoint::Checkpoint& c) {
-      for (const auto& n : c.agents(0).networks()) {
-        if (n.name() == critic) return std::vector<float>(n.params().begin(), n.params().end());
-      }
-      for (const auto& n : c.algorithm_state().networks()) {
-        if (n.name() == critic) return std::vector<float>(n.params().begin(), n.params().end());
-      }
-      ADD_FAILURE() << "no " << critic;
-      return std::vector<float>{};
+      return std::string(algo) == "mappo" ? CentralCriticParams(c) : Params(c, 0, "critic");
     };
     const std::vector<float> before = params(core.ToCheckpoint());
     EXPECT_FALSE(testing::Round(core, 0).empty());
@@ -1080,16 +1074,9 @@ TEST(MappoUpdate, CriticTargetsAreShuffledWithTheirObservations) {
   }
   ASSERT_FALSE(plain.UpdateReady().empty());
   ASSERT_FALSE(reshuffled.UpdateReady().empty());
-  auto critic = [](const checkpoint::Checkpoint& k) {
-    for (const auto& n : k.algorithm_state().networks()) {
-      if (n.name() == "central_critic") {
-        return std::vector<float>(n.params().begin(), n.params().end());
-      }
-    }
-    return std::vector<float>{};
-  };
-  const std::vector<float> before = critic(c), a = critic(plain.ToCheckpoint()),
-                           b = critic(reshuffled.ToCheckpoint());
+  const std::vector<float> before = CentralCriticParams(c),
+                           a = CentralCriticParams(plain.ToCheckpoint()),
+                           b = CentralCriticParams(reshuffled.ToCheckpoint());
   ASSERT_EQ(a.size(), b.size());
   ASSERT_FALSE(a.empty());
   double moved = 0, apart = 0;
