@@ -27,11 +27,17 @@ if(UAVMEC_NATIVE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
-set(UAVMEC_SAN_FLAGS "-O1 -g1 -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer")
+# Sanitize compiles at -Og (most of its build time is GCC optimising instrumented code: the
+# mains and tests compile ~1.5-2.5x faster than at -O1) except the numeric libraries the tests
+# spend their time in, which uavmec_hot_code keeps at -O1.
+set(UAVMEC_SAN_FLAGS "-Og -g1 -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer")
 set(CMAKE_CXX_FLAGS_SANITIZE "${UAVMEC_SAN_FLAGS}")
 set(CMAKE_C_FLAGS_SANITIZE "${UAVMEC_SAN_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
 set(CMAKE_SHARED_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
+function(uavmec_hot_code target)
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Sanitize>:-O1>)
+endfunction()
 
 # Per-UAV networks are updated on our own thread pool; Eigen's threading would fight it.
 add_compile_definitions(EIGEN_DONT_PARALLELIZE)

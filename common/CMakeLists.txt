@@ -18,6 +18,7 @@ add_library(uavmec_sim STATIC
   sim/physics.cc sim/layout.cc sim/sub_area.cc sim/world.cc sim/heuristic_policies.cc)
 target_include_directories(uavmec_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(uavmec_sim PUBLIC uavmec_base)
+uavmec_hot_code(uavmec_sim)
 
 add_library(uavmec_config STATIC config/config.cc)
 target_link_libraries(uavmec_config PUBLIC uavmec_sim uavmec_proto)

@@ -1,10 +1,12 @@
 include(GoogleTest)
 
-# uavmec_add_test(NAME SOURCES a.cc b.cc LIBS x y [LABELS l] [FILTER gtest-filter] [TIMEOUT s]):
-# one GoogleTest binary in bin/, each TEST a ctest case (FILTER keeps helper entry points, such as
-# the child half of a cross-process test, out of ctest).
+# uavmec_add_test(NAME SOURCES a.cc b.cc LIBS x y [LABELS l] [FILTER gtest-filter] [TIMEOUT s]
+#                 [COST c]): one GoogleTest binary in bin/, each TEST a ctest case (FILTER keeps
+# helper entry points, such as the child half of a cross-process test, out of ctest). COST, for a
+# binary of long tests, makes ctest start them first on a machine with no timings of its own
+# (a fresh CI clone), instead of leaving them as a tail that runs alone.
 function(uavmec_add_test name)
-  cmake_parse_arguments(T "" "FILTER;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "FILTER;TIMEOUT;COST" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   if(NOT T_FILTER)
@@ -15,13 +17,20 @@ function(uavmec_add_test name)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_FILTER}"
                        PROPERTIES TIMEOUT ${T_TIMEOUT})
+  # gtest_discover_tests flattens its PROPERTIES ("LABELS a;b" would set a property "b"), so
+  # labels and cost are set by a script that runs after the discovered tests are defined.
+  set(properties "")
   if(T_LABELS)
-    # gtest_discover_tests flattens its PROPERTIES ("LABELS a;b" would set a property "b"), so
-    # the labels are set by a script that runs after the discovered tests are defined.
-    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake
-         "foreach(t \${${name}_TESTS})\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\nendforeach()\n")
+    string(APPEND properties " LABELS \"${T_LABELS}\"")
+  endif()
+  if(T_COST)
+    string(APPEND properties " COST ${T_COST}")
+  endif()
+  if(properties)
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_properties.cmake
+         "foreach(t \${${name}_TESTS})\n  set_tests_properties(\"\${t}\" PROPERTIES${properties})\nendforeach()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
-                 ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+                 ${CMAKE_CURRENT_BINARY_DIR}/${name}_properties.cmake)
   endif()
 endfunction()
 

@@ -5,3 +5,4 @@ add_library(uavmec_rl STATIC trajectory.cc actor.cc algorithm.cc ppo.cc gail.cc 
                              metrics.cc)
 target_include_directories(uavmec_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(uavmec_rl PUBLIC uavmec_nn uavmec_config uavmec_sim ZLIB::ZLIB Threads::Threads)
+uavmec_hot_code(uavmec_rl)

@@ -18,7 +18,7 @@ add_dependencies(integration_test uavmec_learner uavmec_worker uavmec_expert)
 # deploy/reproduce.sh on tiny budgets, in process (no DDS). Two runs of the script: ~115 s under
 # the sanitizers on a 2-core AVX2 machine with nothing else running.
 uavmec_add_test(reproduce_test SOURCES reproduce_test.cc LIBS nlohmann_json::nlohmann_json
-                LABELS "integration" TIMEOUT 600)
+                LABELS "integration" TIMEOUT 600 COST 150)
 target_compile_definitions(reproduce_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(reproduce_test uavmec_learner uavmec_eval uavmec_compare)
@@ -39,7 +39,7 @@ target_link_libraries(uavmec_checkpoint_hash PRIVATE uavmec_rl)
 add_test(NAME multihost_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                  ${PROJECT_SOURCE_DIR})
-set_tests_properties(multihost_test PROPERTIES LABELS "integration;netns" TIMEOUT 600)
+set_tests_properties(multihost_test PROPERTIES LABELS "integration;netns" TIMEOUT 600 COST 120)
 
 # deploy/run_local.sh with a worker that fails at start: the launcher stops the run and names it.
 add_test(NAME run_local_test
@@ -51,7 +51,7 @@ set_tests_properties(run_local_test PROPERTIES LABELS "integration;dds" TIMEOUT 
 # late peers, a stranger publishing into the run.
 uavmec_add_test(fault_test SOURCES fault_test.cc
                 LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
-                TIMEOUT 240)
+                TIMEOUT 240 COST 30)
 target_compile_definitions(fault_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(fault_test uavmec_learner uavmec_worker uavmec_expert)
