@@ -40,6 +40,13 @@ class Ddpg : public Algorithm {
   void Save(checkpoint::Checkpoint* ckpt) const override;
   void Restore(const checkpoint::Checkpoint& ckpt) override;
 
+  // Agent `agent`'s last gradient step: the replay entries it drew and the raw o' of each (for
+  // tests; a terminal entry's own o stands in for its masked-out o').
+  const std::vector<std::int64_t>& last_indices(int agent) const { return scratch_.at(agent).idx; }
+  const Eigen::MatrixXf& last_next_observations(int agent) const {
+    return scratch_.at(agent).next_obs;
+  }
+
  private:
   UpdateStats Train(int agent, const std::vector<const Trajectory*>& batch);
 

@@ -36,6 +36,11 @@ class Maddpg : public Algorithm {
   void Save(checkpoint::Checkpoint* ckpt) const override;
   void Restore(const checkpoint::Checkpoint& ckpt) override;
 
+  // The last gradient step: the joint replay entries it drew and UAV u's raw o' of each (for
+  // tests; a terminal entry's own o stands in for its masked-out o').
+  const std::vector<std::int64_t>& last_indices() const { return idx_; }
+  const Eigen::MatrixXf& last_next_observations(int uav) const { return next_obs_.at(uav); }
+
  private:
   config::RunConfig config_;
   AgentLayout layout_;
