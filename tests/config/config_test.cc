@@ -550,5 +550,15 @@ TEST(Config, ObservedUavsMinusOneResolvesToMinOf3AndNMinus1) {
   }
 }
 
+// An explicit q is kept as it is, 0 too (no other UAV observed): only -1 means min(3, N - 1).
+TEST(Config, AnExplicitObservedUavsIsKeptAsItIsZeroToo) {
+  for (const int q : {0, 1, 3}) {
+    const sim::SimParams p =
+        ToSimParams(ParseConfig("scenario { observed_uavs: " + std::to_string(q) + " }"));
+    EXPECT_EQ(p.observed_uavs, q);
+    EXPECT_EQ(p.ObsDim(), 3 + 7 * 10 + 3 * q) << q;
+  }
+}
+
 }  // namespace
 }  // namespace uavmec::config

@@ -1,9 +1,11 @@
 // Inbound rules at their edges: a constant observation feature (variance exactly 0) is a valid
 // weight normaliser, a trajectory's fallback count cannot exceed its steps, its episode returns
-// are summed per replica from the slot-major rewards, and a run name is 1 to 64 characters.
+// are summed per replica from the slot-major rewards, a run name is 1 to 64 characters, and a
+// string longer than its char array is cut inside it.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -104,6 +106,22 @@ TEST(RunNames, OneToSixtyFourCharactersOfTheAllowedSet) {
   EXPECT_FALSE(IsValidPartitionName("a/b"));
   EXPECT_NO_THROW(PartitionQos(std::string(64, 'z')));
   EXPECT_THROW(PartitionQos(std::string(65, 'z')), std::invalid_argument);
+}
+
+// Every text field of a sample is a fixed char array (run_id, process_id, waiting_for, ...), and
+// a learner's "waiting for" line can be longer than its array: it is cut to size - 1
+// characters and terminated inside the array, leaving the next byte (the next field) alone.
+TEST(SampleStrings, ALongStringIsCutInsideItsArray) {
+  char buf[8];
+  std::memset(buf, 'x', sizeof buf);
+  CopyString(buf, 4, "abcdef");
+  EXPECT_STREQ(buf, "abc");
+  EXPECT_EQ(buf[4], 'x');
+  CopyString(buf, 4, "abc");
+  EXPECT_STREQ(buf, "abc");
+  CopyString(buf, 4, "");
+  EXPECT_STREQ(buf, "");
+  EXPECT_EQ(buf[4], 'x');
 }
 
 }  // namespace
