@@ -127,6 +127,25 @@ TEST_F(Integration, StalledLearnerSaysWhatItWaitsForAndGivesUpWithACheckpoint) {
   EXPECT_TRUE(Contains(s["waiting_for"].get<std::string>(), "group 0 uav 3")) << s.dump();
 }
 
+// run.stall_timeout_s is the learner's (not part of the rollout hash, so a worker's file need not
+// say it; here it does not): UAV 3's worker leaves after its first batch, the learner waits for
+// its second, and the other workers, which wait for the weights of their next batch, give up
+// after the learner's 5 s with exit code 5, naming the setting, as the learner does.
+TEST_F(Integration, WorkersGiveUpAfterTheLearnersStallTimeout) {
+  const std::string learner_cfg = Config("episodes: 400 stall_timeout_s: 5", "", "learner.pbtxt");
+  const std::string worker_cfg = Config("episodes: 400");
+  auto learner = Learner(learner_cfg, "ppo");
+  std::vector<std::unique_ptr<Process>> workers;
+  for (int u = 0; u < 3; ++u) workers.push_back(Worker(u, 0, worker_cfg));
+  auto last = Worker(3, 0, worker_cfg, "", {"--max-batches", "1"});
+  ExpectExit(*last, 0, 60s, "worker with --max-batches 1");
+  for (auto& w : workers) {
+    ExpectExit(*w, 5, 30s, "worker of a stalled learner");
+    EXPECT_TRUE(Contains(w->Log(), "(run.stall_timeout_s) for weights version")) << w->Log();
+  }
+  ExpectExit(*learner, 5, 30s, "stalled learner");
+}
+
 // A learner frozen (SIGSTOP) for longer than the DDS participant lease: the workers do not exit,
 // they say what they wait for, and when it comes back it is the same learner (the same
 // incarnation: no replay, no takeover); whatever was lost meanwhile is re-sent on its word, and

@@ -14,6 +14,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "config/config.h"
@@ -26,6 +27,7 @@
 #include "transport/convert.h"
 #include "transport/endpoint.h"
 #include "transport/entity.h"
+#include "transport/sequence.h"
 
 namespace uavmec {
 namespace {
@@ -576,6 +578,176 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
   EXPECT_EQ(s["drops"].value("future", 0), sent_bad["future"]) << s.dump();
   EXPECT_EQ(s["drops"].value("dims", 0), sent_bad["dims"]) << s.dump();
   EXPECT_EQ(s["fragment_gaps"], 0) << s.dump();
+}
+
+// Two worlds from the learner's --groups over a file that says one, played by workers whose
+// file says run.replicas 2 under their --replicas 4: each worker applies its own flag and adopts
+// the learner's groups (RunInfo) before comparing configs, so all eight join. Before any has
+// joined, LearnerStatus names the missing senders of batch 0 as group x N + uav, 0..7; a worker
+// of group 2 (not below the run's 2) is refused; the finished status counts the 16 accepted
+// trajectories (2 versions x 2 groups x 4 UAVs).
+TEST_F(Integration, TwoGroupsFromTheLearnersCommandLineAndTheWorkersOwnReplicas) {
+  const std::string cfg = Config("episodes: 16");
+  std::string text = kSmall;
+  text.replace(text.find("replicas: 4"), 11, "replicas: 2");
+  const std::string worker_cfg = dir() + "/worker.pbtxt";
+  std::ofstream(worker_cfg) << text << "episodes: 16 } scenario { slots: 10 }\n";
+  transport::RunSession session(run_, domain_);
+  transport::Reader<uavmec_LearnerStatus> status_reader(session.subscriber());
+  auto learner = Learner(cfg, "ppo", {"--groups", "2"});
+  std::set<std::uint32_t> missing;
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        status_reader.Take([&](const uavmec_LearnerStatus& st, const dds_sample_info_t& info) {
+          if (!info.valid_data || st.waiting_batch != 0) return;
+          const auto m = transport::View(st.missing);
+          missing = std::set<std::uint32_t>(m.begin(), m.begin() + m.size);
+        });
+        return missing.size() == 8;
+      },
+      30s))
+      << learner->Log();
+  EXPECT_EQ(missing, (std::set<std::uint32_t>{0, 1, 2, 3, 4, 5, 6, 7}));
+
+  auto stray = Worker(0, 2, worker_cfg, "_stray");
+  ExpectExit(*stray, 3, 30s, "worker of group 2");
+  EXPECT_NE(stray->Log().find("--group 2 is not below the run's 2 groups"), std::string::npos)
+      << stray->Log();
+
+  auto workers = Workers(worker_cfg, 2);
+  std::int64_t trajectories = -1;
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        status_reader.Take([&](const uavmec_LearnerStatus& st, const dds_sample_info_t& info) {
+          if (info.valid_data && st.finished) trajectories = st.trajectories;
+        });
+        return trajectories >= 0;
+      },
+      90s))
+      << learner->Log();
+  EXPECT_EQ(trajectories, 16);
+  ExpectExit(*learner, 0, 30s, "learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
+  const auto s = Summary();
+  EXPECT_EQ(s["version"], 2) << s.dump();
+  EXPECT_EQ(s["accepted"], 16) << s.dump();
+  ASSERT_EQ(s["senders"].size(), 8u) << s.dump();
+  for (const auto& sender : s["senders"]) EXPECT_EQ(sender["accepted"], 2) << sender.dump();
+}
+
+// The generator's own file says run.replicas 2 and a buffer of 2 episodes: it adopts the
+// learner's E from RunInfo and sends the learner's buffer of 8 episodes (gail is left out of the
+// rollout hash, so the learner's config text is the one that counts), exactly once. Before it
+// joins, LearnerStatus reports an empty buffer of 4 UAVs x 8 episodes x 10 slots, then a full one.
+TEST_F(Integration, ExpertGeneratorTakesTheLearnersReplicasAndBufferSize) {
+  const std::string cfg = Config("episodes: 16");
+  std::string text = kSmall;
+  text.replace(text.find("expert_buffer_episodes: 8"), 25, "expert_buffer_episodes: 2");
+  text.replace(text.find("replicas: 4"), 11, "replicas: 2");
+  const std::string expert_cfg = dir() + "/expert.pbtxt";
+  std::ofstream(expert_cfg) << text << "episodes: 16 } scenario { slots: 10 }\n";
+  transport::RunSession session(run_, domain_);
+  transport::Reader<uavmec_LearnerStatus> status_reader(session.subscriber());
+  auto learner = Learner(cfg, "dppoil");  // no workers: it waits for their first batch
+  std::int64_t samples = -1, capacity = -1;
+  bool full = false;
+  auto poll = [&] {
+    status_reader.Take([&](const uavmec_LearnerStatus& st, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      samples = st.expert_samples;
+      capacity = st.expert_capacity;
+      full = st.expert_full;
+    });
+  };
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        poll();
+        return capacity > 0;
+      },
+      30s))
+      << learner->Log();
+  EXPECT_EQ(capacity, 4 * 8 * 10);
+  EXPECT_EQ(samples, 0);
+  EXPECT_FALSE(full);
+  auto expert = std::make_unique<Process>(
+      std::vector<std::string>{Bin("uavmec_expert"), "--config", expert_cfg, "--run", run_,
+                               "--domain", std::to_string(domain_)},
+      dir_ + "/expert.log");
+  ExpectExit(*expert, 0, 30s, "expert");
+  EXPECT_NE(expert->Log().find("done after 8 episodes"), std::string::npos) << expert->Log();
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        poll();
+        return full;
+      },
+      10s));
+  EXPECT_EQ(samples, 4 * 8 * 10);
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
+  const auto s = Summary();
+  EXPECT_EQ(s["expert_samples"], 4 * 8 * 10) << s.dump();
+  EXPECT_FALSE(s["drops"].contains("expert_overflow")) << s.dump();
+}
+
+// 0 is a value of --sync-lag too, not "unset": it overrides a file's 1.
+TEST_F(Integration, LearnerSyncLagZeroOverridesAFilesOne) {
+  const std::string cfg = Config("episodes: 16 sync_lag: 1");
+  auto lag = [&](std::vector<std::string> flags) {
+    std::vector<std::string> argv = {Bin("uavmec_learner"), "--config", cfg, "--print-config"};
+    argv.insert(argv.end(), flags.begin(), flags.end());
+    Process p(argv, dir_ + "/print.log");
+    ExpectExit(p, 0, 20s, "learner --print-config");
+    config::RunConfig c;
+    EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(p.Log(), &c)) << p.Log();
+    return c.run().sync_lag();
+  };
+  EXPECT_EQ(lag({}), 1);
+  EXPECT_EQ(lag({"--sync-lag", "0"}), 0);
+}
+
+// A well-formed trajectory of group 1 in a run of 1 group names no sender (the first index past
+// the range): the learner drops it as "range" before it keeps any bookkeeping for it.
+TEST_F(Integration, ATrajectoryOfTheGroupPastTheLastIsNoSender) {
+  const std::string cfg_path = Config("episodes: 16");
+  const config::RunConfig cfg = config::LoadConfigFile(cfg_path);
+  const sim::SimParams p = config::ToSimParams(cfg);
+  auto learner = Learner(cfg_path, "ppo");
+  transport::RunSession session(run_, domain_);
+  transport::Writer<uavmec_Trajectory> writer(session.publisher());
+  transport::Reader<uavmec_LearnerStatus> status_reader(session.subscriber());
+  ASSERT_TRUE(writer.WaitForMatch(DDS_SECS(30))) << learner->Log();
+  sim::World world(p, sim::Layout::Generate(p), 4);
+  world.Reset(cfg.run().seed(), 0);
+  std::vector<rl::Actor> actors;
+  std::vector<rl::TrajectoryRecorder> rec;
+  std::vector<Rng> rng;
+  for (int u = 0; u < 4; ++u) {
+    actors.emplace_back(p.ObsDim(), p.AllocDim(), 32, 2);
+    rec.emplace_back(u, 4, p.slots, p.ObsDim(), p.AllocDim());
+    rec.back().Begin(1, 0, 0, 0);
+    rng.emplace_back(rl::SamplingSeed(cfg.run().seed(), 0, u));
+  }
+  rl::PlayRecorded(world, actors, rng.data(), rec.data());
+  transport::TrajectoryScratch keep;
+  uavmec_Trajectory s;
+  std::memset(&s, 0, sizeof s);
+  transport::BindTrajectory(rec[0].trajectory(), run_, &keep, &s);
+  writer.Write(s);
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        bool counted = false;
+        status_reader.Take([&](const uavmec_LearnerStatus& st, const dds_sample_info_t& info) {
+          counted = counted || (info.valid_data && st.dropped_range == 1);
+        });
+        return counted;
+      },
+      30s))
+      << learner->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 20s, "learner (SIGTERM)");
+  const auto summary = Summary();
+  EXPECT_EQ(summary["drops"], nlohmann::json({{"range", 1}})) << summary.dump();
+  EXPECT_TRUE(summary["senders"].empty()) << summary.dump();
 }
 
 }  // namespace
