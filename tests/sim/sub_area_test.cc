@@ -353,6 +353,8 @@ TEST(Observation, OwnPositionTimeOffloadsAndTheNearestOtherUavs) {
   EXPECT_FLOAT_EQ(obs[0], 0.5f);
   EXPECT_FLOAT_EQ(obs[1], 0.5f);
   EXPECT_FLOAT_EQ(obs[2], 0.0f);
+  // The SD's distance over the sub-area's diagonal (500 sqrt 2 m), not the whole area's.
+  EXPECT_NEAR(obs[3 + 2], 10.0 / (500.0 * std::sqrt(2.0)), 1e-7);
   const int u = 3 + 7 * p.observed_sds;
   const float expected[9] = {0.0f,        1.0f,        0.31819805f, 1.0f, 0.0f,
                              0.38890873f, 0.70710678f, 0.70710678f, 0.65f};
@@ -370,6 +372,7 @@ TEST(Observation, OwnPositionTimeOffloadsAndTheNearestOtherUavs) {
   EXPECT_FLOAT_EQ(obs[2], 1.0f / 30.0f);
   EXPECT_FLOAT_EQ(obs[3 + 3], 1.0f / 30.0f);
   EXPECT_FLOAT_EQ(obs[3 + 0], -1.0f);  // the SD now lies west
+  EXPECT_NEAR(obs[3 + 2], 90.0 / (500.0 * std::sqrt(2.0)), 1e-7);
 
   // Fewer shown UAVs than others: q = 2 keeps the two nearest.
   SimParams q2 = p;
