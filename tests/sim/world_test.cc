@@ -91,6 +91,40 @@ TEST(World, AnEpisodeDoesNotDependOnTheBatchItRunsIn) {
   EXPECT_TRUE(SameBits(Play(p, 8, 3, 0, 5), Play(p, 1, 3, 5, 0)));
 }
 
+// positions() is what the other UAVs' observations and r_U2U read: [uav][replica][x, y] of every
+// sub-area's own position, after Reset and after each Step. Uniform starts make x and y differ.
+TEST(World, PositionsHoldEachUavsXAndYByReplica) {
+  SimParams p;
+  p.start = StartPosition::kUniform;
+  const int replicas = 3;
+  World world(p, Layout::Generate(p), replicas);
+  std::vector<RandomPolicy> policies;
+  for (int u = 0; u < p.num_uavs; ++u) policies.emplace_back(p, u, replicas);
+  world.Reset(7, 0);
+  const std::int64_t ids[replicas] = {0, 1, 2};
+  for (auto& pol : policies) pol.BeginEpisodes(7, ids);
+  auto expect_gathered = [&](int slot) {
+    for (int u = 0; u < p.num_uavs; ++u) {
+      for (int r = 0; r < replicas; ++r) {
+        const Point& q = world.sub(u).position(r);
+        ASSERT_NE(q[0], q[1]);
+        EXPECT_EQ(world.positions()[(u * replicas + r) * 2], q[0]) << slot << " " << u << " " << r;
+        EXPECT_EQ(world.positions()[(u * replicas + r) * 2 + 1], q[1])
+            << slot << " " << u << " " << r;
+      }
+    }
+  };
+  expect_gathered(0);
+  for (int slot = 1; slot <= 3; ++slot) {
+    world.Observe();
+    for (int u = 0; u < p.num_uavs; ++u) {
+      policies[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+    }
+    world.Step();
+    expect_gathered(slot);
+  }
+}
+
 TEST(World, ObservationLayoutAndRanges) {
   const SimParams p;
   EXPECT_EQ(p.ObsDim(), 82);
