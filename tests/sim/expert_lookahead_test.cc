@@ -98,6 +98,22 @@ TEST(ExpertLookahead, ThisSlotsServiceCountsInTheNextSlotsFairness) {
   ExpectFlight(Flight(ExpertRoute::kLookahead, 2, sds, one_served), -1.0f, 1.0f / 3.0f);
 }
 
+// A waypoint serves its SDs cheapest f_min first while they fit, as the allocation does. S = 2 and
+// f_max = 4e9: s0 straight below needs 0.6673 of f_max (f_min 8e9 / 3), s1 100 m away 0.7224
+// (log2(1 + SNR) = 6.5103, f_min 2.8868e9), so one is served. This slot serves s0. Next slot:
+// here serves s0 again, 5 x 29/30 x 8 + 2.5 + 20 = 61.167; above s1 it serves s1,
+// 5 x 8 + 22.5 = 62.5. One slot of lookahead: 62.5 - 10.009 = 52.491 beats 61.167 - 9.458 =
+// 51.709, 100 m east. Serving the neediest first would give 55.052 here and 53.967 there, and
+// hovering would win.
+TEST(ExpertLookahead, AWaypointServesItsCheapestSdsFirst) {
+  const std::vector<Point> sds = {{500, 500}, {600, 500}};
+  const auto tight = [](SimParams* p) {
+    p->max_served = 2;
+    p->uav_cpu_hz = 4e9;
+  };
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 1, sds, tight), -1.0f, 1.0f / 3.0f);
+}
+
 // The route weighs with the environment's reward weights. The scenario of
 // HoversWhenTheFlightDoesNotPayWithinTheHorizon at half w_move: the flight east costs 10 - 4.729
 // = 5.271 more than hovering, less than the 8.891 it gains, so one slot of lookahead flies. With
