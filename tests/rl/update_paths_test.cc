@@ -239,6 +239,43 @@ TEST(MappoUpdate, ASharedAgentsValuesComeFromEachUavsHeadOnTheNormalisedJointObs
   }
 }
 
+// The joint observation normaliser takes each batch once: the first round seeds it before the
+// epochs, later rounds add theirs after. SmallConfig: 2 replicas x 6 slots = 12 joint columns a
+// round, so the count reads 12, then 24, and the mean is the mean over both rounds' columns.
+TEST(MappoUpdate, TheJointNormaliserTakesEachRoundsObservationsOnce) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig(), "mappo");
+  const AgentLayout layout = AgentLayout::FromConfig(cfg);
+  Mappo mappo(cfg, layout);
+  LearnerCore core(cfg);
+  const auto serial = [](int count, const std::function<void(int)>& task) {
+    for (int i = 0; i < count; ++i) task(i);
+  };
+  Eigen::MatrixXf seen[2];
+  for (int b = 0; b < 2; ++b) {
+    const std::vector<Trajectory> batch = Rollout(core, b);
+    Round round;
+    round.progress = {b * cfg.run().replicas(), cfg.run().episodes()};
+    for (int u = 0; u < layout.num_uavs; ++u) round.batches.push_back({u, {&batch[u]}});
+    mappo.Update(round, serial);
+    seen[b] = mappo.joint_observations();
+    checkpoint::Checkpoint ckpt;
+    for (int a = 0; a < layout.num_agents(); ++a) ckpt.add_agents();
+    mappo.Save(&ckpt);
+    ASSERT_EQ(ckpt.algorithm_state().stats_size(), 1);
+    const checkpoint::RunningStats& stats = ckpt.algorithm_state().stats(0);
+    ASSERT_EQ(seen[b].cols(), 12);
+    EXPECT_EQ(stats.count(), 12.0 * (b + 1)) << "round " << b;
+    if (b == 1) {
+      ASSERT_EQ(stats.mean_size(), seen[1].rows());
+      for (int d = 0; d < seen[1].rows(); ++d) {
+        const double mean =
+            (seen[0].row(d).cast<double>().sum() + seen[1].row(d).cast<double>().sum()) / 24.0;
+        EXPECT_NEAR(stats.mean(d), mean, 1e-5) << d;
+      }
+    }
+  }
+}
+
 // The pairs of a discriminator test: `n` agent pairs on uniform observations in [lo, hi] (seed 3),
 // every flight component `flight`, the uniform allocation; as many expert pairs on the same
 // observations, flying (0.5, 0.5); the policy's normaliser fitted to the observations.
