@@ -40,6 +40,8 @@ class Maddpg : public Algorithm {
   // tests; a terminal entry's own o stands in for its masked-out o').
   const std::vector<std::int64_t>& last_indices() const { return idx_; }
   const Eigen::MatrixXf& last_next_observations(int uav) const { return next_obs_.at(uav); }
+  // The critics' input [o_1..o_N normalised, a_1..a_N] of the last gradient step.
+  const Eigen::MatrixXf& last_joint_input() const { return x_; }
 
  private:
   config::RunConfig config_;

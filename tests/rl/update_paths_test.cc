@@ -17,6 +17,7 @@
 #include "nn/mlp.h"
 #include "nn/normalizer.h"
 #include "rl/actor.h"
+#include "rl/checkpoint_state.h"
 #include "rl/ddpg.h"
 #include "rl/expert_buffer.h"
 #include "rl/gail.h"
@@ -579,6 +580,43 @@ TEST(OffPolicyTargets, BootstrapFromTheNextObservation) {
       EXPECT_GT(bootstrapped, 0) << algo;
     }
   }
+}
+
+// MADDPG's critics read every UAV's observation through that UAV's own normaliser, as its actor
+// does: rows u od .. (u + 1) od of the joint input of a step hold o_u of each draw normalised by
+// UAV u's statistics. The scenario's observations are far from zero mean and unit variance, so
+// the raw ones differ.
+TEST(MaddpgUpdate, TheCriticsReadEachUavsObservationNormalised) {
+  LearnerCore core(
+      WithAlgorithm(SmallConfig("exploration { warmup_transitions: 0 } "
+                                "ddpg { maddpg_minibatch: 8 gradient_steps_ratio: 0.05 }"),
+                    "maddpg"));
+  const std::vector<UpdateStats> stats = testing::Round(core, 0);
+  ASSERT_FALSE(stats.empty());
+  ASSERT_EQ(stats[0].Get("gradient_steps"), 1);
+  const checkpoint::Checkpoint c = core.ToCheckpoint();
+  const auto& m = dynamic_cast<const Maddpg&>(core.algorithm());
+  const Eigen::MatrixXf& x = m.last_joint_input();
+  const checkpoint::ReplayState& rep = c.algorithm_state().replays(0);
+  const int od = core.obs_dim(), n = 4;
+  ASSERT_EQ(x.cols(), 8);
+  double raw_gap = 0;
+  for (int u = 0; u < n; ++u) {
+    nn::RunningMeanStd norm(od);
+    LoadStats(c.agents(u).obs_stats(), &norm, "UAV normaliser");
+    Eigen::MatrixXf raw(od, 8), want;
+    for (int i = 0; i < 8; ++i) {
+      for (int d = 0; d < od; ++d) raw(d, i) = rep.obs(m.last_indices()[i] * n * od + u * od + d);
+    }
+    norm.Normalize(raw, &want);
+    for (int i = 0; i < 8; ++i) {
+      for (int d = 0; d < od; ++d) {
+        ASSERT_FLOAT_EQ(x(u * od + d, i), want(d, i)) << "UAV " << u << " draw " << i << " " << d;
+        raw_gap = std::max(raw_gap, static_cast<double>(std::abs(raw(d, i) - want(d, i))));
+      }
+    }
+  }
+  EXPECT_GT(raw_gap, 0.1);
 }
 
 // An off-policy algorithm that joins worlds (MADDPG) takes data of any age, but in async mode a
