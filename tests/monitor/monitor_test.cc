@@ -198,6 +198,9 @@ TEST(StatusBoard, EpisodesPerSecondOverTheWindow) {
   EXPECT_EQ(board.EpisodesPerSecond("learner@h1:10"), 0.0);
   board.OnLearner(Learner(300), 10.0 + 2 * kRateWindowS);  // 200 episodes in 2 windows
   EXPECT_DOUBLE_EQ(board.EpisodesPerSecond("learner@h1:10"), 200 / (2 * kRateWindowS));
+  // The next window starts where that one ended, at 300 episodes.
+  board.OnLearner(Learner(400), 10.0 + 3 * kRateWindowS);
+  EXPECT_DOUBLE_EQ(board.EpisodesPerSecond("learner@h1:10"), 100 / kRateWindowS);
 }
 
 // A learner that restarts from an older checkpoint reports fewer episodes than the window
