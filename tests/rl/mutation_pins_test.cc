@@ -33,6 +33,8 @@
 namespace uavmec::rl {
 namespace {
 
+using testing::AddExpertPairs;
+using testing::DiscriminatorData;
 using testing::Rollout;
 using testing::SmallConfig;
 
@@ -56,44 +58,6 @@ void UpdateOn(PpoAgent& agent, const Trajectory& t, PpoStats* stats) {
 }
 
 std::vector<float> Copy(nn::Span<const float> s) { return {s.begin(), s.end()}; }
-
-// One expert pair per column of `obs`: flight (0.5, 0.5), the uniform allocation.
-void AddExpertPairs(const Eigen::MatrixXf& obs, int alloc_dim, ExpertBuffer* expert) {
-  const int n = static_cast<int>(obs.cols());
-  ExpertSamples s;
-  s.obs_dim = static_cast<int>(obs.rows());
-  s.alloc_dim = alloc_dim;
-  s.count = n;
-  s.obs.assign(obs.data(), obs.data() + obs.size());
-  s.flight.assign(n * kFlightDim, 0.5f);
-  s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
-  ASSERT_EQ(expert->Add(s), 0);
-}
-
-// A discriminator's batch of n agent pairs: uniform observations in [-1, 1] (seed 3), every
-// flight component `flight`, the uniform allocation; as many expert pairs on the same
-// observations (AddExpertPairs) and the policy's normaliser fitted to them.
-struct DiscriminatorData {
-  DiscriminatorData(const config::RunConfig& cfg, int n, float flight_value)
-      : obs_dim(config::ToSimParams(cfg).ObsDim()),
-        alloc_dim(config::ToSimParams(cfg).AllocDim()),
-        obs(obs_dim, n),
-        flight(Eigen::MatrixXf::Constant(kFlightDim, n, flight_value)),
-        alloc(Eigen::MatrixXf::Constant(alloc_dim, n, 1.0f / alloc_dim)),
-        expert(obs_dim, alloc_dim, n),
-        norm(obs_dim) {
-    Rng data(3);
-    for (int i = 0; i < n; ++i) {
-      for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(-1, 1));
-    }
-    AddExpertPairs(obs, alloc_dim, &expert);
-    norm.Update(obs);
-  }
-  int obs_dim, alloc_dim;
-  Eigen::MatrixXf obs, flight, alloc;
-  ExpertBuffer expert;
-  nn::RunningMeanStd norm;
-};
 
 // gail.skip_accuracy: while D already tells the batch's expert from its agent pairs more often
 // than this, the update takes no step (steps_skipped = 1, weights as they were); at 1 it always

@@ -2,11 +2,15 @@
 #pragma once
 
 #include <google/protobuf/text_format.h>
+#include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <stdexcept>
 #include <vector>
 
 #include "config/config.h"
+#include "nn/normalizer.h"
+#include "rl/expert_buffer.h"
 #include "rl/learner_core.h"
 #include "rl/rollout.h"
 #include "sim/world.h"
@@ -66,5 +70,49 @@ inline std::vector<UpdateStats> Round(LearnerCore& core, std::int64_t batch) {
   for (auto& t : Rollout(core, batch)) core.AddTrajectory(std::move(t));
   return core.UpdateReady();
 }
+
+// n expert pairs on the observations `obs`, flying (0.5, 0.5) with the uniform allocation.
+inline void AddExpertPairs(const Eigen::MatrixXf& obs, int alloc_dim, ExpertBuffer* expert) {
+  const int n = static_cast<int>(obs.cols());
+  ExpertSamples s;
+  s.obs_dim = static_cast<int>(obs.rows());
+  s.alloc_dim = alloc_dim;
+  s.count = n;
+  s.obs.assign(obs.data(), obs.data() + obs.size());
+  s.flight.assign(n * kFlightDim, 0.5f);
+  s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
+  ASSERT_EQ(expert->Add(s), 0);
+}
+
+// A discriminator's batch of n agent pairs: uniform observations in [lo, hi] (seed 3), every
+// flight component `flight_value`, the uniform allocation; as many expert pairs on the same
+// observations (AddExpertPairs) and the policy's normaliser fitted to them (obs_n: the
+// observations through it).
+struct DiscriminatorData {
+  DiscriminatorData(const config::RunConfig& cfg, int n, float flight_value, double lo = -1,
+                    double hi = 1)
+      : obs_dim(config::ToSimParams(cfg).ObsDim()),
+        alloc_dim(config::ToSimParams(cfg).AllocDim()),
+        obs(obs_dim, n),
+        flight(Eigen::MatrixXf::Constant(kFlightDim, n, flight_value)),
+        alloc(Eigen::MatrixXf::Constant(alloc_dim, n, 1.0f / alloc_dim)),
+        expert(obs_dim, alloc_dim, n),
+        norm(obs_dim) {
+    Rng data(3);
+    for (int i = 0; i < n; ++i) {
+      for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(lo, hi));
+    }
+    norm.Update(obs);
+    norm.Normalize(obs, &obs_n);
+    AddExpertPairs(obs);
+  }
+  void AddExpertPairs(const Eigen::MatrixXf& expert_obs) {
+    testing::AddExpertPairs(expert_obs, alloc_dim, &expert);
+  }
+  int obs_dim, alloc_dim;
+  Eigen::MatrixXf obs, obs_n, flight, alloc;
+  ExpertBuffer expert;
+  nn::RunningMeanStd norm;
+};
 
 }  // namespace uavmec::rl::testing

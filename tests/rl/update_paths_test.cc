@@ -30,6 +30,8 @@
 namespace uavmec::rl {
 namespace {
 
+using testing::AddExpertPairs;
+using testing::DiscriminatorData;
 using testing::Rollout;
 using testing::SmallConfig;
 
@@ -277,43 +279,6 @@ TEST(MappoUpdate, TheJointNormaliserTakesEachRoundsObservationsOnce) {
   }
 }
 
-// The pairs of a discriminator test: `n` agent pairs on uniform observations in [lo, hi] (seed 3),
-// every flight component `flight`, the uniform allocation; as many expert pairs on the same
-// observations, flying (0.5, 0.5); the policy's normaliser fitted to the observations.
-struct PairData {
-  PairData(const config::RunConfig& cfg, int n, float flight_value, double lo = -1, double hi = 1)
-      : obs_dim(config::ToSimParams(cfg).ObsDim()),
-        alloc_dim(config::ToSimParams(cfg).AllocDim()),
-        obs(obs_dim, n),
-        flight(Eigen::MatrixXf::Constant(kFlightDim, n, flight_value)),
-        alloc(Eigen::MatrixXf::Constant(alloc_dim, n, 1.0f / alloc_dim)),
-        expert(obs_dim, alloc_dim, n),
-        norm(obs_dim) {
-    Rng data(3);
-    for (int i = 0; i < n; ++i) {
-      for (int d = 0; d < obs_dim; ++d) obs(d, i) = static_cast<float>(data.Uniform(lo, hi));
-    }
-    norm.Update(obs);
-    norm.Normalize(obs, &obs_n);
-    AddExpert(obs);
-  }
-  void AddExpert(const Eigen::MatrixXf& expert_obs) {
-    const int n = static_cast<int>(expert_obs.cols());
-    ExpertSamples s;
-    s.obs_dim = obs_dim;
-    s.alloc_dim = alloc_dim;
-    s.count = n;
-    s.obs.assign(expert_obs.data(), expert_obs.data() + expert_obs.size());
-    s.flight.assign(n * kFlightDim, 0.5f);
-    s.alloc.assign(n * alloc_dim, 1.0f / alloc_dim);
-    EXPECT_EQ(expert.Add(s), 0);
-  }
-  int obs_dim, alloc_dim;
-  Eigen::MatrixXf obs, obs_n, flight, alloc;
-  ExpertBuffer expert;
-  nn::RunningMeanStd norm;
-};
-
 // A discriminator that reads the first flight component only: one tanh unit h = tanh(f0), logit
 // c h with c = ln 3 / tanh(0.5). An expert pair (flight 0.5) then has logit ln 3 and D = 3/4, an
 // agent pair flying -0.5 logit -ln 3 and D = 1/4. The config needs network { hidden: 1 layers: 1 }.
@@ -335,7 +300,7 @@ constexpr const char* kFlightReaderConfig =
 // 1/4, every pair is told right, and the BCE is -(ln 3/4 + ln 3/4) / 2 = ln(4/3).
 TEST(GailDiscriminatorFigures, EachSideByHandAtKnownLogits) {
   const config::RunConfig cfg = SmallConfig(kFlightReaderConfig);
-  const PairData b(cfg, 8, -0.5f);
+  const DiscriminatorData b(cfg, 8, -0.5f);
   Rng init(11), rng(12);
   GailDiscriminator disc(cfg, b.obs_dim, b.alloc_dim, init);
   MakeFlightReader(&disc, b.obs_dim);
@@ -356,7 +321,7 @@ TEST(GailDiscriminatorSkip, AnAccuracyEqualToTheLimitStillSteps) {
   auto skipped = [](double limit) {
     config::RunConfig cfg = SmallConfig(kFlightReaderConfig);
     cfg.mutable_gail()->set_skip_accuracy(limit);
-    PairData b(cfg, 8, -0.5f);
+    DiscriminatorData b(cfg, 8, -0.5f);
     for (int i = 0; i < 4; ++i) b.flight.col(i).setConstant(0.5f);
     Rng init(11), rng(12);
     GailDiscriminator disc(cfg, b.obs_dim, b.alloc_dim, init);
@@ -377,7 +342,7 @@ TEST(GailDiscriminatorSkip, AnAccuracyEqualToTheLimitStillSteps) {
 TEST(GailDiscriminatorEpochs, StepsAreGailEpochsTimesMinibatches) {
   const config::RunConfig cfg =
       SmallConfig("ppo { epochs: 3 minibatches: 2 } gail { epochs: 2 gradient_penalty: 0 }");
-  const PairData b(cfg, 8, -0.5f);
+  const DiscriminatorData b(cfg, 8, -0.5f);
   Rng init(11), rng(12);
   GailDiscriminator disc(cfg, b.obs_dim, b.alloc_dim, init);
   ASSERT_EQ(disc.Network().adam->step_count(), 0);
@@ -391,7 +356,7 @@ TEST(GailDiscriminatorEpochs, StepsAreGailEpochsTimesMinibatches) {
 TEST(GailDiscriminatorInput, ExpertObservationsAreNormalisedLikeTheAgents) {
   const config::RunConfig cfg = SmallConfig("ppo { minibatches: 1 } gail { epochs: 1 }");
   const int n = 8;
-  const PairData b(cfg, n, -0.5f, 4.0, 6.0);
+  const DiscriminatorData b(cfg, n, -0.5f, 4.0, 6.0);
   Rng init(11), rng(12);
   GailDiscriminator disc(cfg, b.obs_dim, b.alloc_dim, init);
   disc.Train(b.obs, b.obs_n, b.flight, b.alloc, b.expert, b.norm, rng);
@@ -421,7 +386,7 @@ TEST(GailDiscriminatorInput, EachSideIsMaskedByItsOwnConnectedFlags) {
   ASSERT_EQ(p.max_served, 4);
   ASSERT_GE(p.observed_sds, p.max_served);
   const int n = 8, s = p.max_served;
-  PairData b(cfg, n, -0.5f);
+  DiscriminatorData b(cfg, n, -0.5f);
   // Agent observations: every observed SD connected; the expert's (refilled): none.
   Eigen::MatrixXf agent_raw = b.obs, expert_raw = b.obs;
   for (int i = 0; i < n; ++i) {
@@ -431,7 +396,7 @@ TEST(GailDiscriminatorInput, EachSideIsMaskedByItsOwnConnectedFlags) {
     }
   }
   b.expert = ExpertBuffer(b.obs_dim, b.alloc_dim, n);
-  b.AddExpert(expert_raw);
+  b.AddExpertPairs(expert_raw);
   Rng init(11), rng(12);
   GailDiscriminator disc(cfg, b.obs_dim, b.alloc_dim, init);
   disc.Train(agent_raw, b.obs_n, b.flight, b.alloc, b.expert, b.norm, rng);
