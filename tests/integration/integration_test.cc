@@ -199,19 +199,24 @@ TEST_F(Integration, WorkerLeavesAfterMaxBatchesAndSeedOverridesTheFile) {
   }
 }
 
+// The config a learner would run with the file `cfg` and these flags, from --print-config (which
+// exits at once).
+config::RunConfig PrintedConfig(const Integration& t, const std::string& cfg,
+                                const std::vector<std::string>& flags) {
+  std::vector<std::string> argv = {t.Bin("uavmec_learner"), "--config", cfg, "--print-config"};
+  argv.insert(argv.end(), flags.begin(), flags.end());
+  Process p(argv, t.dir() + "/print.log");
+  Integration::ExpectExit(p, 0, 20s, "learner --print-config");
+  config::RunConfig c;
+  EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(p.Log(), &c)) << p.Log();
+  return c;
+}
+
 // The learner's command-line overrides land in the config it runs (shown by --print-config,
 // which exits at once): each flag sets its own field over the file's.
 TEST_F(Integration, LearnerCommandLineOverridesTheirConfigFields) {
   const std::string cfg = Config("episodes: 16");
-  auto print = [&](std::vector<std::string> flags) {
-    std::vector<std::string> argv = {Bin("uavmec_learner"), "--config", cfg, "--print-config"};
-    argv.insert(argv.end(), flags.begin(), flags.end());
-    Process p(argv, dir_ + "/print.log");
-    ExpectExit(p, 0, 20s, "learner --print-config");
-    config::RunConfig c;
-    EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(p.Log(), &c)) << p.Log();
-    return c;
-  };
+  auto print = [&](std::vector<std::string> flags) { return PrintedConfig(*this, cfg, flags); };
   const config::RunConfig pipelined =
       print({"--algo", "mappo", "--episodes", "123", "--seed", "7", "--replicas", "3", "--groups",
              "2", "--sync-lag", "1", "--run", "cli-run"});
@@ -693,13 +698,7 @@ TEST_F(Integration, ExpertGeneratorTakesTheLearnersReplicasAndBufferSize) {
 TEST_F(Integration, LearnerSyncLagZeroOverridesAFilesOne) {
   const std::string cfg = Config("episodes: 16 sync_lag: 1");
   auto lag = [&](std::vector<std::string> flags) {
-    std::vector<std::string> argv = {Bin("uavmec_learner"), "--config", cfg, "--print-config"};
-    argv.insert(argv.end(), flags.begin(), flags.end());
-    Process p(argv, dir_ + "/print.log");
-    ExpectExit(p, 0, 20s, "learner --print-config");
-    config::RunConfig c;
-    EXPECT_TRUE(google::protobuf::TextFormat::ParseFromString(p.Log(), &c)) << p.Log();
-    return c.run().sync_lag();
+    return PrintedConfig(*this, cfg, flags).run().sync_lag();
   };
   EXPECT_EQ(lag({}), 1);
   EXPECT_EQ(lag({"--sync-lag", "0"}), 0);
