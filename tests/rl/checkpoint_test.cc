@@ -186,6 +186,17 @@ TEST_F(CheckpointTest, MismatchedCheckpointsAreRefusedByName) {
   }
 }
 
+// The weights hash is FNV-1a 64 over the float bits of every network's parameters, the agents'
+// and then the algorithm's own (MAPPO's central critic): 1.0f (0x3f800000) then 2.0f
+// (0x40000000) from the offset basis give 0xc4bd2b91554cf799, then 0x9a68a08731c8b8fb.
+TEST(WeightsHash, CoversTheAgentsAndTheAlgorithmsNetworksByHand) {
+  checkpoint::Checkpoint c;
+  c.add_agents()->add_networks()->add_params(1.0f);
+  EXPECT_EQ(WeightsHash(c), 0xc4bd2b91554cf799ULL);
+  c.mutable_algorithm_state()->add_networks()->add_params(2.0f);
+  EXPECT_EQ(WeightsHash(c), 0x9a68a08731c8b8fbULL);
+}
+
 // Each structural rule of a checkpoint, broken in turn on a valid PPO checkpoint, is refused
 // with an error naming it, and the refused restore leaves the core as it was (everything is
 // checked before anything is copied).

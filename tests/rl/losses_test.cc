@@ -10,6 +10,7 @@
 #include "nn/distributions.h"
 #include "nn/mlp.h"
 #include "rl/gail.h"
+#include "rl/ppo_util.h"
 
 namespace uavmec::rl {
 namespace {
@@ -229,6 +230,21 @@ TEST(DiscriminatorLoss, FiguresAtKnownLogitsByHand) {
   EXPECT_NEAR(de[1], -0.0625, 1e-12);
   EXPECT_NEAR(da[0], 0.0625, 1e-12);
   EXPECT_NEAR(da[1], 0.125, 1e-12);
+}
+
+// 1 - Var(R - V) / Var(R): a critic off by a constant explains all of the returns' variance
+// (the residual's variance is 0, though its mean square is 1); one that predicts nothing but the
+// mean explains none, and one whose residuals are R / 2 explains 3/4.
+TEST(ExplainedVariance, OneMinusTheResidualsVarianceOverTheReturnsByHand) {
+  Eigen::RowVectorXf ret(4), off_by_one(4), flat(4), half(4);
+  ret << 1, 2, 3, 4;  // Var = 1.25
+  off_by_one << 0, 1, 2, 3;
+  flat << 2.5f, 2.5f, 2.5f, 2.5f;
+  half << 0.5f, 1, 1.5f, 2;  // residual R / 2: Var 0.3125
+  EXPECT_DOUBLE_EQ(ExplainedVariance(ret, off_by_one), 1.0);
+  EXPECT_DOUBLE_EQ(ExplainedVariance(ret, flat), 0.0);
+  EXPECT_DOUBLE_EQ(ExplainedVariance(ret, half), 0.75);
+  EXPECT_DOUBLE_EQ(ExplainedVariance(flat, ret), 0.0);  // constant returns: nothing to explain
 }
 
 TEST(IntrinsicReward, BothFormsAtKnownLogits) {

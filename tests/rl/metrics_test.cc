@@ -130,6 +130,47 @@ TEST(Metrics, EachRunColumnHoldsItsFigure) {
   EXPECT_EQ(at("E_total"), 93500);
 }
 
+// A round's row holds each figure's mean over the agents and the samples of all of them.
+TEST(Metrics, RoundFiguresAreMeansOverAgentsAndSamplesTheirSum) {
+  UpdateStats a, b, c;
+  a.Set("value_loss", 1.0);
+  b.Set("value_loss", 2.0);
+  c.Set("value_loss", 6.0);
+  a.Set("kl", 0.03);
+  b.Set("kl", 0.0);
+  c.Set("kl", 0.0);
+  a.samples = 100;
+  b.samples = 20;
+  c.samples = 3;
+  const UpdateStats m = AverageStats({a, b, c});
+  EXPECT_DOUBLE_EQ(m.Get("value_loss"), 3.0);
+  EXPECT_DOUBLE_EQ(m.Get("kl"), 0.01);
+  EXPECT_EQ(m.samples, 123);
+}
+
+// A resumed run appends to its metrics.csv; a file that exists but is empty (the crash came
+// before the first row was flushed) still gets its header, and a file with rows does not get
+// a second one.
+TEST(Metrics, AppendingWritesTheHeaderOnlyToAnEmptyFile) {
+  const std::string path =
+      ::testing::TempDir() + "/uavmec_metrics_append_" + std::to_string(getpid()) + ".csv";
+  std::fclose(std::fopen(path.c_str(), "w"));
+  RoundMetrics m;
+  m.episode_means.assign(kNumEpisodeFields, 0.0);
+  m.update = 1;
+  { MetricsWriter(path, true, {}).Write(m); }
+  m.update = 2;
+  { MetricsWriter(path, true, {}).Write(m); }
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  std::remove(path.c_str());
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0].rfind("update,version,episodes,", 0), 0u) << lines[0];
+  EXPECT_EQ(Fields(lines[1])[0], "1");
+  EXPECT_EQ(Fields(lines[2])[0], "2");
+}
+
 // Async: two UAVs played batch 1 with version 0 while the learner was at 1 (lag 1), two with
 // version 1 (lag 0): mean 0.5, max 1, in the round's metrics and its row.
 TEST(Metrics, PolicyLagIsTheVersionGapOfWhatTheRoundConsumed) {

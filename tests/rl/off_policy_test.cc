@@ -242,6 +242,32 @@ TEST(OffPolicy, ExplorationScheduleByHand) {
   EXPECT_DOUBLE_EQ(ExplorationAt(cfg, 100).flight_sigma, 0.2);  // constant
 }
 
+// The warm-up plays the Random baseline's distribution: flight uniform on [-1, 1] (mean 0,
+// variance 1/3), allocation Dirichlet(1) over k = 5 (mean 1/5, variance (k - 1) / (k^2 (k + 1)) =
+// 4/150). Normalised uniforms instead of exponentials would give a variance of about 0.014.
+TEST(OffPolicy, WarmUpActionsFollowTheRandomBaselinesDistribution) {
+  const int od = 3, k = 5, n = 4000;
+  Actor actor(od, k, 8, 2, ActorKind::kDeterministic);
+  Rng init(2);
+  actor.Init(init, 0.0);
+  actor.set_exploration({0.0, 0.0, true});
+  const Eigen::MatrixXf obs = Eigen::MatrixXf::Zero(od, n);
+  Eigen::MatrixXf flight(2, n), alloc(k, n);
+  Rng rng(11);
+  actor.Act(obs.data(), n, &rng, flight.data(), alloc.data(), nullptr, nullptr);
+  EXPECT_LE(flight.cwiseAbs().maxCoeff(), 1.0f);
+  for (int d = 0; d < 2; ++d) {
+    const Eigen::ArrayXd x = flight.row(d).transpose().cast<double>().array();
+    EXPECT_NEAR(x.mean(), 0.0, 0.04);
+    EXPECT_NEAR((x - x.mean()).square().mean(), 1.0 / 3.0, 0.02);
+  }
+  for (int c = 0; c < k; ++c) {
+    const Eigen::ArrayXd x = alloc.row(c).transpose().cast<double>().array();
+    EXPECT_NEAR(x.mean(), 0.2, 0.011);
+    EXPECT_NEAR((x - x.mean()).square().mean(), 4.0 / 150.0, 0.006);
+  }
+}
+
 TEST(OffPolicy, DeterministicActorActsNoiselessOrExploresReproducibly) {
   const int od = 4, k = 3;
   Actor actor(od, k, 8, 2, ActorKind::kDeterministic);

@@ -758,6 +758,26 @@ TEST(TrajectoryRecorder, EachReplicaKeepsItsOwnEpisodeFigures) {
   }
 }
 
+// A recorder is reused batch after batch: Begin stamps the new batch's identity and starts its
+// fallback count from 0, so a batch with no fallback slot reports none whatever came before.
+TEST(TrajectoryRecorder, EachBatchStartsWithItsOwnIdentityAndNoFallbackSlots) {
+  TrajectoryRecorder rec(2, 3, 4, 5, 6);
+  rec.Begin(1, 30, 7, 11);
+  rec.trajectory().fallback_slots = 3;
+  Trajectory first = std::move(rec.trajectory());
+  EXPECT_EQ(first.fallback_slots, 3);
+  rec.Begin(0, 42, 8, 12);
+  const Trajectory& t = rec.trajectory();
+  EXPECT_EQ(t.fallback_slots, 0);
+  EXPECT_EQ(t.uav, 2);
+  EXPECT_EQ(t.group, 0);
+  EXPECT_EQ(t.first_episode, 42);
+  EXPECT_EQ(t.policy_version, 8);
+  EXPECT_EQ(t.fragment_seq, 12u);
+  EXPECT_TRUE(t.MisSizedField().empty()) << t.MisSizedField();
+  EXPECT_EQ(t.obs.size(), 3u * 4 * 5);
+}
+
 // A shared DPPOIL agent learns from every UAV, so its expert buffer holds
 // gail.expert_buffer_episodes x slots x N pairs: 2 x 6 x 4 = 48.
 TEST(LearnerCoreExpert, ASharedAgentsBufferHoldsEveryUavsShare) {
