@@ -787,5 +787,187 @@ TEST(LearnerCoreExpert, ASharedAgentsBufferHoldsEveryUavsShare) {
   EXPECT_EQ(core.expert_fill().capacity, 48);
 }
 
+// The round's lag figures are per trajectory, not per agent: one shared agent takes the four
+// UAVs' trajectories, two played with the version before (lag 1) and two with the current one.
+TEST(RoundCounters, PolicyLagMeanIsOverTheTrajectoriesOfASharedAgent) {
+  LearnerCore core(
+      WithAlgorithm(SmallConfig("run { sync: false } network { share_parameters: true }"), "ppo"));
+  ASSERT_FALSE(testing::Round(core, 0).empty());
+  auto batch = Rollout(core, 1);
+  batch[1].policy_version = 0;
+  batch[3].policy_version = 0;
+  for (auto& t : batch) ASSERT_EQ(core.AddTrajectory(std::move(t)), "");
+  ASSERT_EQ(core.UpdateReady().size(), 1u);
+  EXPECT_DOUBLE_EQ(core.last_policy_lag_mean(), 0.5);
+  EXPECT_EQ(core.last_policy_lag_max(), 1);
+}
+
+// env_steps counts UAV-steps: a round of 4 UAVs x 2 replicas x 6 slots is 48, and 2 world
+// episodes.
+TEST(RoundCounters, EnvStepsCountEveryReplicasSlotOfEveryUav) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
+  ASSERT_FALSE(testing::Round(core, 0).empty());
+  EXPECT_EQ(core.env_steps(), 48);
+  EXPECT_EQ(core.episodes(), 2);
+  ASSERT_FALSE(testing::Round(core, 1).empty());
+  EXPECT_EQ(core.env_steps(), 96);
+}
+
+// An async run's agents move at their own pace; its checkpoint holds each agent's version, and a
+// resume continues each from its own (not all from the slowest).
+TEST(AsyncCheckpoint, EachAgentResumesAtItsOwnVersion) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig("run { sync: false }"), "ppo");
+  LearnerCore core(cfg);
+  for (int round = 0; round < 2; ++round) {
+    ASSERT_EQ(core.AddTrajectory(Rollout(core, round)[2]), "");
+    ASSERT_EQ(core.UpdateReady().size(), 1u);
+  }
+  ASSERT_EQ(core.version(2), 2);
+  ASSERT_EQ(core.version(0), 0);
+  LearnerCore resumed(cfg);
+  resumed.Restore(core.ToCheckpoint());
+  for (int u = 0; u < 4; ++u) EXPECT_EQ(resumed.version(u), u == 2 ? 2 : 0) << "UAV " << u;
+  EXPECT_EQ(resumed.Weights(2).version, 2);
+}
+
+// Async takes an agent's oldest data first, by the version it was played with, whatever its
+// group: with two groups (two trajectories a round), UAV 0 at version 2 holding group 0's
+// batches 2 and 3 (played at 2) and group 1's batch 2 (played at 1) takes group 1's and one of
+// group 0's, lags 1 and 0.
+TEST(AsyncTrajectories, TheOldestPolicyVersionGoesFirstAcrossGroups) {
+  LearnerCore core(WithAlgorithm(SmallConfig("run { sync: false groups: 2 }"), "ppo"));
+  for (int round = 0; round < 2; ++round) {
+    for (int g = 0; g < 2; ++g) ASSERT_EQ(core.AddTrajectory(Rollout(core, round, g)[0]), "");
+    ASSERT_EQ(core.UpdateReady().size(), 1u);
+  }
+  ASSERT_EQ(core.version(0), 2);
+  ASSERT_EQ(core.AddTrajectory(Rollout(core, 2, 0)[0]), "");
+  ASSERT_EQ(core.AddTrajectory(Rollout(core, 3, 0)[0]), "");
+  Trajectory older = Rollout(core, 2, 1)[0];
+  older.policy_version = 1;
+  ASSERT_EQ(core.AddTrajectory(older), "");
+  ASSERT_EQ(core.UpdateReady().size(), 1u);
+  EXPECT_DOUBLE_EQ(core.last_policy_lag_mean(), 0.5);
+  EXPECT_EQ(core.last_policy_lag_max(), 1);
+}
+
+// MAPPO's agents scale their returns as PPO's do (ppo.scale_returns): after one round each
+// agent's return statistics hold one value a slot per episode, 6 x 2 = 12.
+TEST(MappoUpdate, EachAgentScalesItsReturns) {
+  LearnerCore core(WithAlgorithm(SmallConfig("ppo { scale_returns: true }"), "mappo"));
+  ASSERT_FALSE(testing::Round(core, 0).empty());
+  const checkpoint::Checkpoint c = core.ToCheckpoint();
+  for (int a = 0; a < 4; ++a) EXPECT_EQ(c.agents(a).return_stats().count(), 12) << "agent " << a;
+}
+
+std::vector<float> AlgorithmParams(const checkpoint::Checkpoint& c, const std::string& name) {
+  for (const auto& n : c.algorithm_state().networks()) {
+    if (n.name() == name) return {n.params().begin(), n.params().end()};
+  }
+  ADD_FAILURE() << "no algorithm network " << name;
+  return {};
+}
+
+// MAPPO's central critic clips at network.max_grad_norm, as PPO's critics do, not at the
+// off-policy learners' ddpg.max_grad_norm (the device of OffPolicyClip: Adam's epsilon 1e3 makes
+// the step about g / 1e3, so a clip shows).
+TEST(MappoUpdate, TheCentralCriticClipsAtNetworkMaxGradNorm) {
+  auto train = [](double network_clip, double ddpg_clip) {
+    config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("network { adam_epsilon: 1e3 learning_rate: 1 } ppo { epochs: 1 }"), "mappo");
+    cfg.mutable_network()->set_max_grad_norm(network_clip);
+    cfg.mutable_ddpg()->set_max_grad_norm(ddpg_clip);
+    LearnerCore core(cfg);
+    EXPECT_FALSE(testing::Round(core, 0).empty());
+    return AlgorithmParams(core.ToCheckpoint(), "central_critic");
+  };
+  const std::vector<float> base = train(0.5, 10);
+  EXPECT_NE(train(1e-9, 10), base);
+  EXPECT_EQ(train(0.5, 1e-9), base);
+}
+
+// A learner started before its expert generator is plain PPO only until the first expert pairs
+// arrive: with one episode's pairs of a 64-episode buffer the discriminator trains and alpha
+// (1 at the start of the linear decay) shapes the reward.
+TEST(DppoilExpert, APartlyFilledBufferAlreadyTrainsTheDiscriminator) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "dppoil"));
+  const sim::SimParams p = config::ToSimParams(core.config());
+  for (const auto& s : CollectExpertSamples(p, sim::Layout::Generate(p), 1, 99, 0, 1)) {
+    ASSERT_EQ(core.AddExpertSamples(s), "");
+  }
+  ASSERT_EQ(core.expert_fill().samples, 4 * 6);
+  const std::vector<UpdateStats> stats = testing::Round(core, 0);
+  ASSERT_EQ(stats.size(), 4u);
+  for (const UpdateStats& s : stats) {
+    EXPECT_DOUBLE_EQ(s.Get("alpha"), 1.0);
+    EXPECT_NE(s.Get("intrinsic_reward"), 0.0);
+    EXPECT_GT(s.Get("disc_loss"), 0.0);
+  }
+}
+
+std::vector<int> LayerSizesOf(const checkpoint::Checkpoint& c, const std::string& name) {
+  for (const auto& n : c.agents(0).networks()) {
+    if (n.name() == name) return {n.layer_sizes().begin(), n.layer_sizes().end()};
+  }
+  for (const auto& n : c.algorithm_state().networks()) {
+    if (n.name() == name) return {n.layer_sizes().begin(), n.layer_sizes().end()};
+  }
+  ADD_FAILURE() << "no network " << name;
+  return {};
+}
+
+// Each network takes its width from its own setting: the policies and PPO's critics
+// network.hidden (8), the off-policy critics ddpg.hidden (12), MAPPO's central critic
+// mappo.critic_hidden (10); network.layers (2) for all.
+TEST(NetworkWidths, EachNetworkFromItsOwnSetting) {
+  const std::string widths =
+      "network { hidden: 8 layers: 2 } ddpg { hidden: 12 } mappo { critic_hidden: 10 }";
+  for (const char* algo : {"ppo", "mappo", "ddpg", "maddpg"}) {
+    SCOPED_TRACE(algo);
+    const LearnerCore core(WithAlgorithm(SmallConfig(widths), algo));
+    const checkpoint::Checkpoint c = core.ToCheckpoint();
+    const int od = core.obs_dim(), ad = core.alloc_dim();
+    EXPECT_EQ(LayerSizesOf(c, "flight"), (std::vector<int>{od, 8, 8, 2}));
+    EXPECT_EQ(LayerSizesOf(c, "alloc"), (std::vector<int>{od, 8, 8, ad}));
+    const std::string a = algo;
+    if (a == "ppo") {
+      EXPECT_EQ(LayerSizesOf(c, "critic"), (std::vector<int>{od, 8, 8, 1}));
+    }
+    if (a == "mappo") {
+      EXPECT_EQ(LayerSizesOf(c, "central_critic"), (std::vector<int>{4 * od, 10, 10, 4}));
+    }
+    if (a == "ddpg") {
+      EXPECT_EQ(LayerSizesOf(c, "critic"), (std::vector<int>{od + 2 + ad, 12, 12, 1}));
+    }
+    if (a == "maddpg") {
+      EXPECT_EQ(LayerSizesOf(c, "critic"), (std::vector<int>{4 * (od + 2 + ad), 12, 12, 1}));
+    }
+  }
+}
+
+// The discriminator clips its gradient at network.max_grad_norm (Adam's epsilon 1e3 and lr 1 make
+// the step about g / 1e3, so the clip shows): at 1e-9 its weights stay where they started, at 0.5
+// they move. skip_accuracy 1 keeps D training whatever its accuracy.
+TEST(GailDiscriminatorClip, TheDiscriminatorClipsAtNetworkMaxGradNorm) {
+  auto largest_move = [](double clip) {
+    config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("network { adam_epsilon: 1e3 learning_rate: 1 } gail { skip_accuracy: 1 }"),
+        "dppoil");
+    cfg.mutable_network()->set_max_grad_norm(clip);
+    LearnerCore core(cfg);
+    testing::FillExpert(core);
+    const std::vector<float> before = Params(core.ToCheckpoint(), 0, "discriminator");
+    EXPECT_FALSE(testing::Round(core, 0).empty());
+    const std::vector<float> after = Params(core.ToCheckpoint(), 0, "discriminator");
+    float most = 0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+      most = std::max(most, std::abs(after[i] - before[i]));
+    }
+    return most;
+  };
+  EXPECT_LT(largest_move(1e-9), 1e-7f);
+  EXPECT_GT(largest_move(0.5), 1e-5f);
+}
+
 }  // namespace
 }  // namespace uavmec::rl

@@ -473,6 +473,89 @@ TEST(QosTest, ProfilesCarryTheDesignedPolicies) {
   EXPECT_EQ(reliability, DDS_RELIABILITY_BEST_EFFORT);
 }
 
+// Every profile, policy by policy, as docs/architecture.md's QoS table gives them; a policy a
+// profile leaves unset must stay unset (the DDS default), so that a reader and a writer of one
+// topic keep matching. -1 in the table: not set.
+TEST(QosTest, EveryProfileSetsExactlyItsPolicies) {
+  constexpr dds_duration_t kNone = -1;
+  constexpr dds_duration_t kDeadline = DDS_MSECS(700);
+  struct Profile {
+    const char* name;
+    Qos qos;
+    dds_reliability_kind_t reliability;
+    int durability;  // dds_durability_kind_t, or -1
+    dds_history_kind_t history;
+    int32_t depth;  // keep-last depth; ignored for keep-all
+    dds_duration_t lease, deadline;
+    int32_t max_samples, max_per_instance;  // resource limits, or -1
+  };
+  const auto R = DDS_RELIABILITY_RELIABLE, BE = DDS_RELIABILITY_BEST_EFFORT;
+  const int TL = DDS_DURABILITY_TRANSIENT_LOCAL;
+  const auto LAST = DDS_HISTORY_KEEP_LAST, ALL = DDS_HISTORY_KEEP_ALL;
+  const Profile profiles[] = {
+      {"trajectory writer", TrajectoryWriterQos(), R, -1, LAST, 8, DDS_SECS(1), kNone, -1, -1},
+      {"trajectory reader", TrajectoryReaderQos(), R, -1, ALL, 0, DDS_SECS(1), kNone, 256, 32},
+      {"weights writer", WeightsWriterQos(), R, TL, LAST, 2, kNone, kNone, -1, -1},
+      {"weights reader", WeightsReaderQos(), R, TL, LAST, 8, kNone, kNone, -1, -1},
+      {"expert writer", ExpertWriterQos(), R, -1, ALL, 0, kNone, kNone, 16, 16},
+      {"expert reader", ExpertReaderQos(), R, -1, ALL, 0, kNone, kNone, 64, 64},
+      {"uav state writer", UavStateWriterQos(kDeadline), R, -1, LAST, 2, DDS_SECS(1), kDeadline, -1,
+       -1},
+      {"uav state reader", UavStateReaderQos(kDeadline), R, -1, LAST, 8, DDS_SECS(1), kDeadline, -1,
+       -1},
+      {"run info writer", RunInfoWriterQos(), R, TL, LAST, 1, kNone, kNone, -1, -1},
+      {"run info reader", RunInfoReaderQos(), R, TL, LAST, 1, kNone, kNone, -1, -1},
+      {"status writer", StatusWriterQos(), BE, -1, LAST, 1, DDS_SECS(1), kNone, -1, -1},
+      {"status reader", StatusReaderQos(), BE, -1, LAST, 1, DDS_SECS(1), kNone, -1, -1},
+  };
+  for (const Profile& p : profiles) {
+    SCOPED_TRACE(p.name);
+    dds_reliability_kind_t reliability;
+    dds_duration_t blocking;
+    ASSERT_TRUE(dds_qget_reliability(p.qos.get(), &reliability, &blocking));
+    EXPECT_EQ(reliability, p.reliability);
+    if (p.reliability == R) {
+      EXPECT_EQ(blocking, DDS_SECS(1));
+    }
+    dds_durability_kind_t durability;
+    const bool has_durability = dds_qget_durability(p.qos.get(), &durability);
+    EXPECT_EQ(has_durability, p.durability >= 0);
+    if (has_durability) {
+      EXPECT_EQ(static_cast<int>(durability), p.durability);
+    }
+    dds_history_kind_t history;
+    int32_t depth;
+    ASSERT_TRUE(dds_qget_history(p.qos.get(), &history, &depth));
+    EXPECT_EQ(history, p.history);
+    if (history == DDS_HISTORY_KEEP_LAST) {
+      EXPECT_EQ(depth, p.depth);
+    }
+    dds_liveliness_kind_t liveliness;
+    dds_duration_t lease;
+    const bool has_lease = dds_qget_liveliness(p.qos.get(), &liveliness, &lease);
+    EXPECT_EQ(has_lease, p.lease != kNone);
+    if (has_lease) {
+      EXPECT_EQ(liveliness, DDS_LIVELINESS_AUTOMATIC);
+      EXPECT_EQ(lease, p.lease);
+    }
+    dds_duration_t deadline;
+    const bool has_deadline = dds_qget_deadline(p.qos.get(), &deadline);
+    EXPECT_EQ(has_deadline, p.deadline != kNone);
+    if (has_deadline) {
+      EXPECT_EQ(deadline, p.deadline);
+    }
+    int32_t max_samples, max_instances, max_per_instance;
+    const bool has_limits =
+        dds_qget_resource_limits(p.qos.get(), &max_samples, &max_instances, &max_per_instance);
+    EXPECT_EQ(has_limits, p.max_samples >= 0);
+    if (has_limits) {
+      EXPECT_EQ(max_samples, p.max_samples);
+      EXPECT_EQ(max_instances, DDS_LENGTH_UNLIMITED);
+      EXPECT_EQ(max_per_instance, p.max_per_instance);
+    }
+  }
+}
+
 // ---- Across processes: the loopback profile's discovery, transient-local and liveliness over
 // RTPS.
 
