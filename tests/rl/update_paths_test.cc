@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "nn/distributions.h"
 #include "nn/mlp.h"
 #include "nn/normalizer.h"
 #include "rl/actor.h"
@@ -94,6 +95,31 @@ TEST(PpoReturnScaling, EachEpisodeIsItsOwnStreamInTimeOrder) {
   for (int c = 0; c < 12; ++c) {
     EXPECT_NEAR(agent.reward()[c], c < 6 ? 1.1500769463761917 : 0.0, 1e-5) << c;
   }
+}
+
+// The entropy_alloc figure is the mean over every allocation step's minibatch, not the last
+// one's: with learning_rate 1e-30 the head does not move, so over two equal minibatches of one
+// epoch it is the mean Dirichlet entropy of all 12 columns. The head's weights are spread
+// (N(0, 1)) so that the columns' entropies differ.
+TEST(PpoUpdate, TheAllocationEntropyFigureIsTheMeanOverItsMinibatches) {
+  const config::RunConfig cfg =
+      SmallConfig("network { learning_rate: 1e-30 } ppo { epochs: 1 minibatches: 2 }");
+  LearnerCore core(WithAlgorithm(cfg, "ppo"));
+  const Trajectory t = Rollout(core, 0)[0];
+  PpoAgent agent = MakeAgent(cfg);
+  Rng spread(4);
+  for (float& w : agent.actor().alloc().params()) w = static_cast<float>(spread.Normal());
+  PpoStats stats;
+  agent.BeginUpdate({&t}, &stats);
+  Eigen::RowVectorXf entropy;
+  nn::Dirichlet<float>::Entropy(agent.actor().alloc().Forward(agent.obs_normalized()), &entropy);
+  ASSERT_EQ(entropy.size(), 12);
+  const double whole = entropy.cast<double>().mean();
+  ASSERT_GT(entropy.maxCoeff() - entropy.minCoeff(), 0.1);
+  agent.EstimateValues();
+  agent.ComputeAdvantages(&stats);
+  agent.Epochs(&stats);
+  EXPECT_NEAR(stats.entropy_alloc, whole, 1e-4 * (1 + std::abs(whole)));
 }
 
 // Replica `r` of `t` alone, as a one-replica trajectory.
