@@ -1,10 +1,15 @@
 // The comparison's statistics (Welch's t-test, Student-t intervals, Jain's index) against values
 // from textbook tables and hand computation, and the claim verdicts on synthetic measurements.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
 
 #include "eval/claims.h"
+#include "eval/csv.h"
 #include "eval/report.h"
 #include "eval/stats.h"
 
@@ -157,6 +162,49 @@ TEST(Compare, MarginIsRelativeToTheSecondMethod) {
   const PartResult missing = Compare(m, c);
   EXPECT_EQ(missing.verdict, Verdict::kNotRun);
   EXPECT_EQ(missing.missing, std::vector<std::string>{"ddpg"});
+}
+
+// Returns are negative: the margin is relative to the baseline's size, |mean_b| = 1000, so 1%
+// is 10, and a difference of 5 (interval [2.7, 7.3]) is "the same as" within it.
+TEST(Compare, MarginIsRelativeToTheSizeOfANegativeBaseline) {
+  Measurements m;
+  m["mappo"]["extrinsic_return"] = Seeds(-995);
+  m["ppo"]["extrinsic_return"] = Seeds(-1000);
+  Comparison c;
+  c.a = "mappo";
+  c.b = "ppo";
+  c.metric = "extrinsic_return";
+  c.relation = Relation::kSameAs;
+  c.margin_rel = 0.01;
+  const PartResult r = Compare(m, c);
+  EXPECT_NEAR(r.margin, 10.0, 1e-9);
+  EXPECT_EQ(r.verdict, Verdict::kConfirmed);
+}
+
+// The comparison tool reads run columns by name; a row whose cell count differs from the
+// header's (a torn or foreign line) is refused with its line number (the header is line 1), and
+// so is a column the file lacks.
+TEST(ReadCsvColumns, ByNameAndRefusingARowOfAnotherWidth) {
+  const std::string path = ::testing::TempDir() + "/uavmec_csv_" + std::to_string(getpid());
+  auto write = [&](const char* text) { std::ofstream(path) << text; };
+  write("update,return,offloads\n1,-5.5,40\n2,-4,41\n");
+  const auto cols = ReadCsvColumns(path, {"offloads", "return"});
+  EXPECT_EQ(cols.at("offloads"), (std::vector<double>{40, 41}));
+  EXPECT_EQ(cols.at("return"), (std::vector<double>{-5.5, -4}));
+  auto error = [&](const std::vector<std::string>& names) {
+    try {
+      ReadCsvColumns(path, names);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error({"E_total"}), path + " has no column 'E_total'");
+  write("update,return,offloads\n1,-5.5,40\n2,-4,41,7\n");
+  EXPECT_EQ(error({"return"}), path + ":3: 4 cells, header has 3");
+  write("update,return,offloads\n1,-5.5\n");
+  EXPECT_EQ(error({"return"}), path + ":2: 2 cells, header has 3");
+  std::remove(path.c_str());
 }
 
 TEST(Combine, RefutedWinsThenNotRunThenInconclusive) {
