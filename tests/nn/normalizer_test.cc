@@ -59,6 +59,14 @@ TEST(RunningMeanStdTest, MergeEqualsBatchStatistics) {
   a.Merge(b);
   a.Merge(empty);  // merging nothing changes nothing
   ExpectMatchesBatch(a, data);
+  // ...not even into an empty one: it stays the identity (count 0, mean 0, variance 1), not 0 / 0.
+  RunningMeanStd fresh(3);
+  fresh.Merge(empty);
+  EXPECT_EQ(fresh.count(), 0.0);
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_EQ(fresh.mean()(d), 0.0);
+    EXPECT_EQ(fresh.Variance(d), 1.0);
+  }
 }
 
 TEST(RunningMeanStdTest, FloatUpdateUsesDoubleAccumulators) {
