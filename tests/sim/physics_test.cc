@@ -117,11 +117,14 @@ TEST(Channel, GainIsThePowerLawWhenK0AndTheFadingFactorAreOne) {
   p.altitude_m = 100;
   p.carrier_hz = 3e8 / (4 * 3.14159265358979323846);
   p.mu_los_db = p.mu_nlos_db = 0;
-  const double alphas[4] = {2, 2.5, 3, 4};
-  const double below[4] = {1e-4, 1e-5, 1e-6, 1e-8};
-  // (2e4)^(-alpha / 2): 1 / 2e4, 2e4^-1.25, 1 / (2e4 x 100 sqrt 2), 1 / 4e8.
-  const double at100[4] = {5e-5, 4.204482076268572715e-6, 3.535533905932737622e-7, 2.5e-9};
-  for (int i = 0; i < 4; ++i) {
+  // Exponents below 2 too (the config takes any positive alpha): 2 is only a fast path.
+  const double alphas[6] = {1, 1.5, 2, 2.5, 3, 4};
+  const double below[6] = {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-8};
+  // (2e4)^(-alpha / 2): 1 / (100 sqrt 2), 1 / (1000 x 2^0.75), 1 / 2e4, 2e4^-1.25,
+  // 1 / (2e4 x 100 sqrt 2), 1 / 4e8.
+  const double at100[6] = {7.071067811865475244e-3, 5.946035575013605334e-4, 5e-5,
+                           4.204482076268572715e-6, 3.535533905932737622e-7, 2.5e-9};
+  for (int i = 0; i < 6; ++i) {
     p.path_loss_exponent = alphas[i];
     EXPECT_NEAR(ChannelGain(p, 0.0) / below[i], 1.0, 1e-12) << "alpha = " << alphas[i];
     EXPECT_NEAR(ChannelGain(p, 100.0) / at100[i], 1.0, 1e-12) << "alpha = " << alphas[i];
