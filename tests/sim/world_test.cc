@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <vector>
 
 #include "sim/heuristic_policies.h"
 
@@ -125,6 +127,42 @@ TEST(World, PositionsHoldEachUavsXAndYByReplica) {
   }
 }
 
+// reward(n) and terms(n) are what the learners store for UAV n: each UAV's own slot record, not
+// UAV 0's, on a 1 x 3 grid with two replicas.
+TEST(World, EachUavsRewardAndTermsAreItsOwn) {
+  SimParams p;
+  p.num_uavs = 3;
+  p.grid_rows = 1;
+  p.grid_cols = 3;
+  p.observed_uavs = 2;
+  p.start = StartPosition::kUniform;
+  const int replicas = 2;
+  World world(p, Layout::Generate(p), replicas);
+  std::vector<RandomPolicy> policies;
+  for (int u = 0; u < p.num_uavs; ++u) policies.emplace_back(p, u, replicas);
+  world.Reset(5, 0);
+  const std::int64_t ids[replicas] = {0, 1};
+  for (auto& pol : policies) pol.BeginEpisodes(5, ids);
+  for (int slot = 0; slot < 3; ++slot) {
+    world.Observe();
+    for (int u = 0; u < p.num_uavs; ++u) {
+      policies[u].Act(world.sub(u), world.obs(u), world.a1(u), world.a2(u));
+    }
+    world.Step();
+    for (int u = 0; u < p.num_uavs; ++u) {
+      for (int r = 0; r < replicas; ++r) {
+        const SlotRecord& rec = world.sub(u).record(r);
+        ASSERT_GT(rec.terms[kMove], 0.0);
+        EXPECT_EQ(world.reward(u)[r], static_cast<float>(rec.reward)) << u << " " << r;
+        for (int j = 0; j < kNumRewardTerms; ++j) {
+          EXPECT_EQ(world.terms(u)[r * kNumRewardTerms + j], static_cast<float>(rec.terms[j]))
+              << "uav " << u << " replica " << r << " term " << j;
+        }
+      }
+    }
+  }
+}
+
 TEST(World, ObservationLayoutAndRanges) {
   const SimParams p;
   EXPECT_EQ(p.ObsDim(), 82);
@@ -154,6 +192,63 @@ TEST(World, LayoutAssignsEverySdToTheCellThatContainsIt) {
   EXPECT_EQ(SubAreaOf(p, {500.0, 100.0}), 1);
   EXPECT_EQ(SubAreaOf(p, {499.999, 100.0}), 0);
   EXPECT_EQ(SubAreaOf(p, {1000.0, 1000.0}), 3);
+}
+
+// A 3 x 2 grid (cells 500 m wide, 333.3 m tall): UAV n owns row n / 2, column n % 2, and the cell
+// of a point is found with the same row-major rule.
+TEST(World, NonSquareGridsIndexCellsRowMajor) {
+  SimParams p;
+  p.num_uavs = 6;
+  p.grid_rows = 3;
+  p.grid_cols = 2;
+  EXPECT_EQ(SubAreaOf(p, {600.0, 100.0}), 1);
+  EXPECT_EQ(SubAreaOf(p, {100.0, 500.0}), 2);
+  EXPECT_EQ(SubAreaOf(p, {600.0, 500.0}), 3);
+  EXPECT_EQ(SubAreaOf(p, {100.0, 900.0}), 4);
+  EXPECT_EQ(SubAreaOf(p, {1000.0, 1000.0}), 5);
+  const Bounds b = SubAreaBounds(p, 3);
+  EXPECT_DOUBLE_EQ(b.x0, 500.0);
+  EXPECT_DOUBLE_EQ(b.x1, 1000.0);
+  EXPECT_DOUBLE_EQ(b.y0, 1000.0 / 3);
+  EXPECT_DOUBLE_EQ(b.y1, 2000.0 / 3);
+  for (int u = 0; u < p.num_uavs; ++u) EXPECT_EQ(SubAreaOf(p, SubAreaBounds(p, u).Centre()), u);
+}
+
+// Uniform starts are uniform over the UAV's own cell, each axis over its own side: on the 3 x 2
+// grid, 400 replicas of each UAV start inside its cell and reach within a tenth of each edge
+// (each miss has probability 0.9^400, about 5e-19).
+TEST(World, UniformStartsSpanEachUavsOwnCell) {
+  SimParams p;
+  p.num_uavs = 6;
+  p.grid_rows = 3;
+  p.grid_cols = 2;
+  p.start = StartPosition::kUniform;
+  const Layout layout = Layout::Generate(p);
+  const int replicas = 400;
+  std::vector<std::int64_t> ids(replicas);
+  for (int r = 0; r < replicas; ++r) ids[r] = r;
+  for (int u = 0; u < p.num_uavs; ++u) {
+    SubAreaBatch sub(p, layout, u, replicas);
+    sub.Reset(9, ids.data());
+    const Bounds b = SubAreaBounds(p, u);
+    Point lo = {b.x1, b.y1}, hi = {b.x0, b.y0};
+    for (int r = 0; r < replicas; ++r) {
+      const Point& q = sub.position(r);
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], q[a]);
+        hi[a] = std::max(hi[a], q[a]);
+      }
+    }
+    const double w = b.x1 - b.x0, h = b.y1 - b.y0;
+    EXPECT_GE(lo[0], b.x0) << u;
+    EXPECT_LT(lo[0], b.x0 + 0.1 * w) << u;
+    EXPECT_GT(hi[0], b.x1 - 0.1 * w) << u;
+    EXPECT_LE(hi[0], b.x1) << u;
+    EXPECT_GE(lo[1], b.y0) << u;
+    EXPECT_LT(lo[1], b.y0 + 0.1 * h) << u;
+    EXPECT_GT(hi[1], b.y1 - 0.1 * h) << u;
+    EXPECT_LE(hi[1], b.y1) << u;
+  }
 }
 
 TEST(World, SteadyStateSlotsMakeNoHeapAllocation) {
