@@ -402,6 +402,72 @@ TEST(Observation, OwnPositionIsRelativeToTheUavsOwnCell) {
   EXPECT_NEAR(obs[1], 0.5f, 1e-6);
 }
 
+// Non-square cells (1 x 2 grid: 500 m wide, 1000 m tall) keep each axis to its own side: UAV 1
+// owns [500, 1000) x [0, 1000), starts at its centre (750, 500) and flies 150 m south to (750,
+// 350), below the cell's x range. Its own position is (250 / 500, 350 / 1000); the SD 100 m
+// further south is at h / sqrt(500^2 + 1000^2) = 100 / 1118.034; UAV 0, 500 m west, at 500 /
+// (1000 sqrt 2). K = 2, S = 1, q = 1.
+TEST(Observation, NonSquareCellsNormaliseByTheirOwnWidthHeightAndDiagonal) {
+  SimParams p;
+  p.num_uavs = 2;
+  p.grid_rows = 1;
+  p.grid_cols = 2;
+  p.observed_uavs = 1;
+  p.observed_sds = 2;
+  p.max_served = 1;
+  const Layout layout = MakeLayout(p, {{750, 250}});
+  SubAreaBatch sub(p, layout, 1, 1);
+  sub.Reset(1, &kEpisode0);
+  const float south[2] = {0.5f, 1.0f};  // theta = 3 pi / 2, d = 150
+  sub.Step(south, AllTo(p, 1).data());
+  EXPECT_NEAR(sub.position(0)[0], 750.0, 1e-9);
+  EXPECT_NEAR(sub.position(0)[1], 350.0, 1e-9);
+  const double all[4] = {250, 350, 0, 0};
+  float reward = 0, terms[kNumRewardTerms];
+  sub.FinishSlot(all, &reward, terms);
+  std::vector<float> obs(p.ObsDim());
+  ASSERT_EQ(p.ObsDim(), 3 + 7 * 2 + 3);
+  sub.Observe(all, obs.data());
+  EXPECT_NEAR(obs[0], 0.5f, 1e-6);
+  EXPECT_NEAR(obs[1], 0.35f, 1e-6);
+  EXPECT_NEAR(obs[3 + 0], 0.0f, 1e-6);  // the SD: straight south
+  EXPECT_NEAR(obs[3 + 1], -1.0f, 1e-6);
+  EXPECT_NEAR(obs[3 + 2], 100.0 / 1118.033988749895, 1e-6);
+  EXPECT_EQ(obs[3 + 7 + 6], 0.0f);            // one SD for K = 2: the second slot is padding
+  EXPECT_NEAR(obs[3 + 14 + 0], -1.0f, 1e-6);  // UAV 0: west
+  EXPECT_NEAR(obs[3 + 14 + 1], 0.0f, 1e-6);
+  EXPECT_NEAR(obs[3 + 14 + 2], 500.0 / (1000.0 * std::sqrt(2.0)), 1e-6);
+}
+
+// Ties in distance go to the lower index, for SDs and for other UAVs alike. A 1 x 3 grid, UAV 1
+// at the centre (500, 500) of [333.3, 666.7) x [0, 1000): its SDs are global 1 (550, 500) and 2
+// (450, 500), local 0 and 1, 50 m east and west, with S = 1 and K = 2; UAVs 0 and 2 stand 300 m
+// west and east, q = 1.
+TEST(Observation, EquidistantSdsAndUavsRankTheLowerIndexFirst) {
+  SimParams p;
+  p.num_uavs = 3;
+  p.grid_rows = 1;
+  p.grid_cols = 3;
+  p.observed_uavs = 1;
+  p.observed_sds = 2;
+  p.max_served = 1;
+  const Layout layout = MakeLayout(p, {{100, 100}, {550, 500}, {450, 500}});
+  SubAreaBatch sub(p, layout, 1, 1);
+  sub.Reset(1, &kEpisode0);
+  ASSERT_NEAR(sub.position(0)[0], 500.0, 1e-9);
+  const double all[6] = {200, 500, 0, 0, 800, 500};
+  std::vector<float> obs(p.ObsDim());
+  sub.Observe(all, obs.data());
+  EXPECT_FLOAT_EQ(obs[3 + 0], 1.0f);  // nearest SD: east, connected
+  EXPECT_FLOAT_EQ(obs[3 + 5], 1.0f);
+  EXPECT_FLOAT_EQ(obs[3 + 7 + 0], -1.0f);  // then west, not connected (S = 1)
+  EXPECT_FLOAT_EQ(obs[3 + 7 + 5], 0.0f);
+  EXPECT_FLOAT_EQ(obs[3 + 14 + 0], -1.0f);  // the one UAV shown: UAV 0, west
+  sub.Step(kHover, AllTo(p, 0).data());
+  ASSERT_EQ(sub.record(0).num_connected, 1);
+  EXPECT_EQ(sub.record(0).connected[0].sd, 1);
+}
+
 TEST(RewardTerms, EachTermAndTheWeightedSum) {
   SimParams p;  // 4 UAVs; look at UAV 0 with the others at fixed positions
   const Layout layout = MakeLayout(p, {{260, 250}, {250, 280}, {240, 240}, {900, 900}});
