@@ -237,6 +237,21 @@ TEST(ExpertPolicy, TargetScoreUsesFairnessWithLambda) {
   }
 }
 
+// No covered task is feasible from any SD position (tau = 0.4 s, under the upload's 0.5 s even
+// straight below an SD): every target scores 0, and the tie goes to the lowest index like any
+// other tie, so the UAV heads for SD 0, 150 m north (theta = pi / 2, d = d_max); only an empty
+// cell hovers. Nothing is allocated: all idle.
+TEST(ExpertPolicy, WithNothingFeasibleItStillHeadsForSdZero) {
+  SimParams p = OneUav();
+  testing::SetHandChannel(&p);
+  testing::SetFixedTasks(&p);
+  p.deadline_s_min = p.deadline_s_max = 0.4;
+  const testing::ExpertAction act = testing::FirstExpertAction(p, {{500, 700}, {500, 400}});
+  EXPECT_FLOAT_EQ(act.a1[0], -0.5f);
+  EXPECT_FLOAT_EQ(act.a1[1], 1.0f);
+  EXPECT_FLOAT_EQ(act.a2[p.AllocDim() - 1], static_cast<float>(1.0 - 1e-3 + 1e-3 / 5));
+}
+
 // Random (docs/model.md section 9): a1 uniform in [-1, 1]^2 (mean 0, variance 1/3) and a2 from
 // Dirichlet(1, ..., 1) over S + 1 = 5 components (each Beta(1, 4): mean 1/5, variance 4 / 150).
 // 4000 replicas at once; the bounds are over 4 standard errors wide.
