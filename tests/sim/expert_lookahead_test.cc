@@ -114,6 +114,72 @@ TEST(ExpertLookahead, AWaypointServesItsCheapestSdsFirst) {
   ExpectFlight(Flight(ExpertRoute::kLookahead, 1, sds, tight), -1.0f, 1.0f / 3.0f);
 }
 
+// s4 straight below and s0 100 m east are served this slot (fairness 29/30 next); s1 lies exactly
+// d_max beyond s0, with s2 and s3 60 m either side of it (161.6 m from s0): out of reach from
+// here. V(here) = V(s0) = V(s4) = 2.5 x 29/30 x (8 + 6.5103) + 2.5 + 20 = 57.566, V(s1) = 2.5 x
+// (8 + 2 x 7.3379) + 3.75 + 20 = 80.439. Two slots: east, then on to s1, 57.566 - 10.009 +
+// 80.439 - 20 = 107.997, against 57.566 - 9.458 + 48.108 = 96.217 hovering first. Were a waypoint
+// exactly d_max away out of the plan's reach, east would be worth 95.666 and the UAV would hover.
+TEST(ExpertLookahead, AWaypointExactlyDmaxAwayIsWithinTheNextFlight) {
+  const std::vector<Point> sds = {{600, 500}, {750, 500}, {750, 560}, {750, 440}, {500, 500}};
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 2, sds), -1.0f, 1.0f / 3.0f);
+}
+
+// S = 1, three slots: s0 30 m west is served this slot, s1 130 m east is fresh. V(here) = 10 x
+// 29/30 x 7.8143 + 25 = 100.538 (s0 from 30 m), V(s0) = 102.333, V(s1) = 105. A 30 m flight costs
+// 7.713, less than hovering's 9.458; 130 m costs 15.004. Best: west, back to the start, west
+// again, 94.620 + 92.825 + 94.620 = 282.065, against east and staying there, 89.996 + 2 x 95.542
+// = 281.080, and hovering first, 278.576. A plan that went on from the start as if it were still
+// at s0 would value west at 280.371 and fly east.
+TEST(ExpertLookahead, AReturnToTheStartGoesOnWithTheStartsOwnPlan) {
+  const std::vector<Point> sds = {{470, 500}, {630, 500}};
+  const auto one_served = [](SimParams* p) { p->max_served = 1; };
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 3, sds, one_served), 0.0f, -0.6f);
+}
+
+// Nothing covered here (V = 0); s0 and s1 130 m west and east, each alone: V = 2.5 x 8 + 1.25 +
+// 20 = 41.25, 41.25 - 15.004 = 26.246 either way against hovering's -9.458. The tie goes to the
+// lowest index: west (heading pi, distance 2 x 130 / 150 - 1).
+TEST(ExpertLookahead, ATieBetweenWaypointsGoesToTheLowestIndex) {
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 1, {{370, 500}, {630, 500}}), 0.0f,
+               2.0f * 130.0f / 150.0f - 1.0f);
+}
+
+// ThisSlotsServiceCountsInTheNextSlotsFairness with the SDs' indices swapped: s1 straight below is
+// served this slot as connection 0, so the fairness of staying drops for s1 (local index 1), not
+// for s0, 100 m east: V(here) = 102.333, V(s0) = 105, and the UAV flies east, 190.534 against
+// 187.867. Lowering s0's fairness instead would keep it hovering (191.084).
+TEST(ExpertLookahead, ThisSlotsServiceCountsForTheServedSdsOwnIndex) {
+  const std::vector<Point> sds = {{600, 500}, {500, 500}};
+  const auto one_served = [](SimParams* p) { p->max_served = 1; };
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 2, sds, one_served), -1.0f, 1.0f / 3.0f);
+}
+
+// S = 2: s1 and s2 65 m west and east of the UAV (130 m apart: neither covers the other), both
+// connected and served; s0 480 m north, whose upload (log2(1 + SNR) = 1.6615: 2.41 s) misses
+// every deadline. V(here) = 100 / (2 x 10) x 29/30 x 2 x 7.2413 + 5 + 20 = 94.999, V(s1) = V(s2) =
+// 5 x 29/30 x 8 + 2.5 + 20 = 61.167, a 65 m flight 7.316: hovering, 85.541 against 53.851. The
+// rates of here's SDs go with their local indices 1 and 2; at indices 0 and 1 the first would be
+// s0's, infeasible, V(here) 57.500, and the UAV would leave.
+TEST(ExpertLookahead, TheUavsOwnWaypointRatesItsConnectedSdsByTheirDistances) {
+  const std::vector<Point> sds = {{500, 980}, {435, 500}, {565, 500}};
+  const auto two_served = [](SimParams* p) { p->max_served = 2; };
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 1, sds, two_served), -1.0f, -1.0f);
+}
+
+// The waypoint's need carries the allocation's margin 1 / (1 - 1e-3): S = 1, one SD 130 m east
+// and f_max = 1.0005 f_min of its task served from straight above (8e9 / 3 Hz), so its need is
+// 1 / (1.0005 x 0.999) = 1.0005 > 1 and the allocation there would serve nobody: V(s0) = 0, and
+// hovering (-9.458) beats the flight (-15.004). Without the margin (0.9995 fits) the flight would
+// look worth 105 - 15.004.
+TEST(ExpertLookahead, AWaypointsNeedCarriesTheSmoothingMargin) {
+  const auto tight = [](SimParams* p) {
+    p->max_served = 1;
+    p->uav_cpu_hz = 8e9 / 3 * 1.0005;
+  };
+  ExpectFlight(Flight(ExpertRoute::kLookahead, 1, {{630, 500}}, tight), -1.0f, -1.0f);
+}
+
 // The route weighs with the environment's reward weights. The scenario of
 // HoversWhenTheFlightDoesNotPayWithinTheHorizon at half w_move: the flight east costs 10 - 4.729
 // = 5.271 more than hovering, less than the 8.891 it gains, so one slot of lookahead flies. With
