@@ -35,6 +35,7 @@ rl::Trajectory MakeTrajectory(const RunDims& d) {
   t.first_episode = 96;
   t.policy_version = 4;
   t.fragment_seq = 2;
+  t.fallback_slots = 3;
   t.Resize();
   const size_t n = t.agent_steps();
   t.obs = Ramp(n * t.obs_dim, 1);
@@ -71,6 +72,7 @@ void ExpectSameTrajectory(const rl::Trajectory& got, const rl::Trajectory& want)
   EXPECT_EQ(got.first_episode, want.first_episode);
   EXPECT_EQ(got.policy_version, want.policy_version);
   EXPECT_EQ(got.fragment_seq, want.fragment_seq);
+  EXPECT_EQ(got.fallback_slots, want.fallback_slots);
   EXPECT_EQ(got.obs, want.obs);
   EXPECT_EQ(got.flight, want.flight);
   EXPECT_EQ(got.alloc, want.alloc);
@@ -91,6 +93,8 @@ TEST(ConvertTest, TrajectoryRoundTripsAndValidates) {
   EXPECT_STREQ(s.run_id, "run_a");
   EXPECT_EQ(s.steps, dims.steps());
   EXPECT_EQ(s.episode, 96u);
+  // The learner's fallback count and the reproducibility verdict come from this field only.
+  EXPECT_EQ(s.fallback_slots, 3u);
   // Zero-copy: the big arrays are the rl struct's own storage.
   EXPECT_EQ(s.obs._buffer, t.obs.data());
   EXPECT_FALSE(s.obs._release);

@@ -182,12 +182,37 @@ TEST(ValidateTest, RunInfoChecks) {
   kind.actor_kind = 2;
   EXPECT_TRUE(Mentions(CheckRunInfo(kind), "actor_kind")) << CheckRunInfo(kind).message();
 
+  // run.sync_lag is 0 or 1 (config.cc); a learner announcing more is not one of ours.
+  uavmec_RunInfo lag = info;
+  lag.sync_lag = 1;
+  EXPECT_TRUE(CheckRunInfo(lag).ok()) << CheckRunInfo(lag).message();
+  lag.sync_lag = 2;
+  EXPECT_TRUE(Mentions(CheckRunInfo(lag), "sync_lag")) << CheckRunInfo(lag).message();
+
   uavmec_RunInfo big = info;
   big.slots = 64;
   big.replicas = 64;  // 4096: at the bound
   EXPECT_TRUE(CheckRunInfo(big).ok());
   big.obs_dim = uavmec_kMaxObsDim + 1;
   EXPECT_EQ(CheckRunInfo(big).cause(), RejectCause::kDims);
+}
+
+// Workers and the learner check every inbound sample against these dims: each must come from its
+// own RunInfo field (the two actor parameter counts differ by the flight head's log-stds).
+TEST(ValidateTest, RunDimsTakeEachFieldFromItsOwnRunInfoField) {
+  uavmec_RunInfo info = ValidRunInfo();
+  info.actor_kind = 1;
+  const RunDims d = RunDims::FromRunInfo(info);
+  EXPECT_EQ(d.num_uavs, 4u);
+  EXPECT_EQ(d.obs_dim, 82u);
+  EXPECT_EQ(d.flight_dim, 2u);
+  EXPECT_EQ(d.alloc_dim, 5u);
+  EXPECT_EQ(d.slots, 30u);
+  EXPECT_EQ(d.replicas, 16u);
+  EXPECT_EQ(d.steps(), 480u);
+  EXPECT_EQ(d.actor_kind, 1u);
+  EXPECT_EQ(d.flight_params, 9794u);
+  EXPECT_EQ(d.alloc_params, 9797u);
 }
 
 TEST(ValidateTest, UavStateChecks) {
@@ -203,6 +228,13 @@ TEST(ValidateTest, UavStateChecks) {
   s.slot = 0;
   positions[3] = std::numeric_limits<float>::infinity();
   EXPECT_EQ(CheckUavState(s, SmallDims()).cause(), RejectCause::kNonFinite);
+  positions[3] = 4;
+  // A peer of another replica count (its positions length to match) plays other worlds: the
+  // exchange would read its replica r as ours.
+  s.replicas = 2;
+  s.positions._length = 4;
+  EXPECT_TRUE(Mentions(CheckUavState(s, SmallDims()), "replicas"))
+      << CheckUavState(s, SmallDims()).message();
 }
 
 TEST(ValidateTest, ExpertSamplesChecks) {
