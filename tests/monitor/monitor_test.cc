@@ -237,6 +237,24 @@ TEST(StatusBoard, RenderShowsEveryProcessWithItsFigures) {
   EXPECT_NE(t.find("LOST"), std::string::npos) << t;
 }
 
+// The board keeps a count, not the loaned sequence: a learner waiting on three senders says so,
+// and one that names none says only what it waits for.
+TEST(StatusBoard, AWaitingLearnerShowsHowManySendersAreMissing) {
+  uavmec_LearnerStatus s = Learner(480);
+  std::strcpy(s.waiting_for, "batch 3");
+  std::uint32_t missing[] = {0, 2, 5};
+  s.missing._buffer = missing;
+  s.missing._length = s.missing._maximum = 3;
+  StatusBoard board;
+  board.OnLearner(s, 10.0);
+  std::string t = board.Render(10.5);
+  EXPECT_NE(t.find("waiting for batch 3 (3 senders missing)"), std::string::npos) << t;
+  s.missing._length = 0;
+  board.OnLearner(s, 11.0);
+  t = board.Render(11.5);
+  EXPECT_NE(t.find("waiting for batch 3\n"), std::string::npos) << t;
+}
+
 TEST(StatusBoard, HostOfProcessId) {
   EXPECT_EQ(HostOf("worker@vm-3:1234"), "vm-3");
   EXPECT_EQ(HostOf("learner@a:b:1"), "a:b");
