@@ -396,6 +396,11 @@ TEST_F(Integration, InProcessRunStoppedBySigtermResumesToTheUninterruptedWeights
                    dir_ + "/straight.log");
   ExpectExit(straight, 0, 60s, "uninterrupted in-process learner");
   EXPECT_EQ(WeightsHash(stopped + "/latest.ckpt"), WeightsHash(dir_ + "/straight/latest.ckpt"));
+  // The resumed driver starts at the resumed version's batch: one restarting at batch 0 ends
+  // with the same weights (the learner drops the replayed batches as stale) but counts drops.
+  const auto resumed_counters = rl::ReadCheckpointFile(stopped + "/latest.ckpt").counters();
+  EXPECT_EQ(resumed_counters.episodes(), at + 8);
+  EXPECT_TRUE(resumed_counters.drops().empty()) << resumed_counters.DebugString();
 }
 
 // (e) A worker whose config differs from the learner's refuses to start, naming the difference.
@@ -548,15 +553,24 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
     rl::Trajectory future = good;
     future.policy_version = v + 1000;
     write(future), ++sent_bad["future"];
-    // The good ones, then each again: a duplicate fragment_seq of the same writer.
+    // The good ones, then each again: a duplicate fragment_seq of the same writer. UAV u's say
+    // u + 1 fallback slots, so the learner's per-sender count is a sum over its three batches;
+    // UAV 0's last one says version 1, within ppo.max_policy_lag: the last round's lags are
+    // 1, 0, 0, 0 (mean 0.25, max 1).
     for (int u = 0; u < 4; ++u) {
-      const std::uint32_t seq = write(rec[u].trajectory());
-      write(rec[u].trajectory(), nullptr, seq), ++sent_bad["duplicate"];
+      const auto mark = [u, v](uavmec_Trajectory* t) {
+        t->fallback_slots = u + 1;
+        if (u == 0 && v == 2) t->policy_version = 1;
+      };
+      const std::uint32_t seq = write(rec[u].trajectory(), mark);
+      write(rec[u].trajectory(), mark, seq), ++sent_bad["duplicate"];
     }
   }
   transport::Reader<uavmec_LearnerStatus> status_reader(session.subscriber());
   int sent = 0;
   for (const auto& [cause, n] : sent_bad) sent += n;
+  std::uint32_t lag_max = 0;
+  float lag_mean = -1;
   EXPECT_TRUE(WaitFor(
       [&] {
         bool all = false;
@@ -564,12 +578,18 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
           if (!info.valid_data) return;
           const int counted = st.dropped_dims + st.dropped_non_finite + st.dropped_range +
                               st.dropped_future + st.dropped_duplicate;
-          all = all || (st.version == 3 && counted == sent);
+          if (st.version == 3 && counted == sent) {
+            all = true;
+            lag_max = st.policy_lag_max;
+            lag_mean = st.policy_lag_mean;
+          }
         });
         return all;
       },
       30s))
       << learner->Log();
+  EXPECT_EQ(lag_max, 1u);
+  EXPECT_FLOAT_EQ(lag_mean, 0.25f);
   learner->Signal(SIGTERM);
   ExpectExit(*learner, 0, 30s, "learner");
   const auto s = Summary();
@@ -583,6 +603,14 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
   EXPECT_EQ(s["drops"].value("future", 0), sent_bad["future"]) << s.dump();
   EXPECT_EQ(s["drops"].value("dims", 0), sent_bad["dims"]) << s.dump();
   EXPECT_EQ(s["fragment_gaps"], 0) << s.dump();
+  EXPECT_EQ(s["fallback_slots"], 3 * (1 + 2 + 3 + 4)) << s.dump();
+  int good_senders = 0;
+  for (const auto& sender : s["senders"]) {
+    if (sender["group"] != 0 || sender["accepted"] != 3) continue;
+    ++good_senders;
+    EXPECT_EQ(sender["fallback_slots"], 3 * (sender["uav"].get<int>() + 1)) << sender.dump();
+  }
+  EXPECT_EQ(good_senders, 4) << s.dump();
 }
 
 // Two worlds from the learner's --groups over a file that says one, played by workers whose
