@@ -11,6 +11,9 @@ endif()
 
 option(UAVMEC_NATIVE "Compile for this CPU's vector units (-march=native); ~4x on the GEMMs" ON)
 option(UAVMEC_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+# The test binaries whose every test is labelled slow (the learning smoke test, the DDS Security
+# runs): the sanitizer pass skips those tests, so its build can leave them out.
+option(UAVMEC_BUILD_SLOW_TESTS "Build the test binaries that hold only slow tests" ON)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)

@@ -59,7 +59,7 @@ case "$cmd" in
     (
       renice -n 19 -p "$BASHPID" >/dev/null
       chrt --idle -p 0 "$BASHPID" 2>/dev/null || true  # nice alone where SCHED_IDLE is refused
-      build build-sanitize Sanitize -DUAVMEC_BUILD_BENCHMARKS=OFF
+      build build-sanitize Sanitize -DUAVMEC_BUILD_BENCHMARKS=OFF -DUAVMEC_BUILD_SLOW_TESTS=OFF
     ) >"$sanitize_log" 2>&1 &
     sanitize_build=$!
     release_rc=0
@@ -73,7 +73,8 @@ case "$cmd" in
     fi
     [ "$release_rc" -eq 0 ] || exit "$release_rc"
     # The sanitizer pass skips the tests labelled slow (the learning smoke test learns the same
-    # thing 10x slower; the security runs test the PKI and Cyclone's plugins, not our code) and
+    # thing 10x slower; the security runs test the PKI and Cyclone's plugins, not our code; its
+    # build leaves out the binaries that hold nothing else, UAVMEC_BUILD_SLOW_TESTS) and
     # the network-namespace test (3 minutes of link cuts whose processes run the code paths
     # that fault_test already runs under the sanitizers on loopback).
     (cd build-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
