@@ -661,6 +661,19 @@ TEST(LearningRateAnnealing, HalvesEveryStepHalfwayThroughTheRun) {
         ratios.push_back(half / full);
       }
       ASSERT_GT(ratios.size(), 10u) << algo << " " << name;
+      // A stochastic flight policy's last kFlightDim values are its log-std, which has an Adam of
+      // its own: too few to move the median, so each is checked by itself (its second step sees
+      // the same gradient either way, so it is exactly half).
+      const bool stochastic = ActorKindOf(ParseAlgorithm(algo)) == ActorKind::kStochastic;
+      if (name == "flight" && stochastic) {
+        for (int d = 1; d <= kFlightDim; ++d) {
+          const std::size_t i = plain[k].second.size() - d;
+          const double full = double(plain[k].second[i]) - start[k].second[i];
+          const double half = double(annealed[k].second[i]) - start[k].second[i];
+          ASSERT_GT(std::abs(full), 1e-6) << algo << " log-std " << d;
+          EXPECT_NEAR(half / full, 0.5, 0.01) << algo << " log-std " << d;
+        }
+      }
       // The median: an off-policy actor's second step also sees a critic that moved half as far,
       // which bends single ratios by a few percent.
       std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());

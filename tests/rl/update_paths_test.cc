@@ -784,6 +784,27 @@ TEST(TrajectoryRecorder, EachReplicaKeepsItsOwnEpisodeFigures) {
   }
 }
 
+// A trajectory's episode figures each come from their own field of the episode's statistics.
+TEST(TrajectoryRecorder, EachEpisodeFigureFromItsOwnStatistic) {
+  sim::EpisodeStats s;
+  s.offloads = 41;
+  s.violations = 3;
+  s.fairness_total = 17.5;
+  s.delay_total = 2.25;
+  s.e_move = 9000;
+  s.e_comp = 120;
+  s.extrinsic_return = -6.5;
+  float out[kNumEpisodeFields];
+  CopyEpisodeStats(s, out);
+  EXPECT_EQ(out[kOffloads], 41);
+  EXPECT_EQ(out[kViolations], 3);
+  EXPECT_EQ(out[kFairnessTotal], 17.5f);
+  EXPECT_EQ(out[kDelayTotal], 2.25f);
+  EXPECT_EQ(out[kEnergyMove], 9000);
+  EXPECT_EQ(out[kEnergyComp], 120);
+  EXPECT_EQ(out[kExtrinsicReturn], -6.5f);
+}
+
 // A recorder is reused batch after batch: Begin stamps the new batch's identity and starts its
 // fallback count from 0, so a batch with no fallback slot reports none whatever came before.
 TEST(TrajectoryRecorder, EachBatchStartsWithItsOwnIdentityAndNoFallbackSlots) {
@@ -993,6 +1014,54 @@ TEST(GailDiscriminatorClip, TheDiscriminatorClipsAtNetworkMaxGradNorm) {
   };
   EXPECT_LT(largest_move(1e-9), 1e-7f);
   EXPECT_GT(largest_move(0.5), 1e-5f);
+}
+
+// The critic learns what it is shown: the same batch update after update, with lambda 1 (the
+// returns are the discounted rewards, whatever the values), leaves PPO's critic and MAPPO's
+// central critic explaining nearly all of the returns' variance (above 0.999 here, 0.9 asked). A
+// minibatch whose targets are not its own samples' returns, or a critic trained on other inputs
+// than those it is evaluated on, stays near 0.
+constexpr char kCriticFit[] =
+    "network { learning_rate: 0.003 } ppo { gae_lambda: 1 scale_returns: false gamma: 0.5 }";
+
+TEST(CriticFit, PpoCriticFitsTheReturnsOfABatchItSeesAgain) {
+  const config::RunConfig cfg = SmallConfig(kCriticFit);
+  LearnerCore core(WithAlgorithm(cfg, "ppo"));
+  const Trajectory t = Rollout(core, 0)[0];
+  PpoAgent agent = MakeAgent(cfg);
+  double ev = 0;
+  for (int update = 0; update < 40; ++update) {
+    PpoStats stats;
+    agent.BeginUpdate({&t}, &stats);
+    for (int c = 0; c < agent.columns(); ++c) agent.reward()[c] = static_cast<float>(c % 5) * 0.3f;
+    agent.EstimateValues();
+    agent.ComputeAdvantages(&stats);
+    agent.Epochs(&stats);
+    agent.EndUpdate();
+    ev = stats.explained_variance;
+  }
+  EXPECT_GT(ev, 0.9);
+}
+
+TEST(CriticFit, MappoCentralCriticFitsTheReturnsOfARoundItSeesAgain) {
+  const config::RunConfig cfg = WithAlgorithm(SmallConfig(kCriticFit), "mappo");
+  LearnerCore core(cfg);
+  std::vector<Trajectory> batch = Rollout(core, 0);
+  for (Trajectory& t : batch) {
+    for (std::size_t c = 0; c < t.reward.size(); ++c) {
+      t.reward[c] = static_cast<float>((c + t.uav) % 5) * 0.3f;
+    }
+  }
+  const std::unique_ptr<Algorithm> mappo = MakeAlgorithm(cfg, AgentLayout::FromConfig(cfg));
+  Round round;
+  for (int u = 0; u < 4; ++u) round.batches.push_back({u, {&batch[u]}});
+  round.progress = {0, cfg.run().episodes()};
+  const ParallelFor serial = [](int count, const std::function<void(int)>& task) {
+    for (int i = 0; i < count; ++i) task(i);
+  };
+  std::vector<UpdateStats> stats;
+  for (int update = 0; update < 40; ++update) stats = mappo->Update(round, serial);
+  for (const UpdateStats& s : stats) EXPECT_GT(s.Get("explained_variance"), 0.9);
 }
 
 }  // namespace
