@@ -26,6 +26,7 @@
 #include "rl/mappo.h"
 #include "rl/off_policy.h"
 #include "rl/ppo.h"
+#include "rl/worlds.h"
 #include "rl_test_util.h"
 
 namespace uavmec::rl {
@@ -1062,6 +1063,204 @@ TEST(CriticFit, MappoCentralCriticFitsTheReturnsOfARoundItSeesAgain) {
   std::vector<UpdateStats> stats;
   for (int update = 0; update < 40; ++update) stats = mappo->Update(round, serial);
   for (const UpdateStats& s : stats) EXPECT_GT(s.Get("explained_variance"), 0.9);
+}
+
+// Each minibatch column keeps its own sample's behaviour log-probs and actions: a second update
+// on a batch whose log-probs the agent's own (unmoved: lr 1e-30) policy computed sees a ratio of
+// exactly 1 on every sample, so its approx-KL is ~0 and nothing is clipped, over two shuffled
+// minibatches and two epochs. The batch's extrinsic reward figure is the mean of its rewards.
+TEST(PpoMinibatch, EachColumnKeepsItsOwnBehaviourLogProbsAndActions) {
+  const config::RunConfig cfg =
+      SmallConfig("network { learning_rate: 1e-30 } ppo { epochs: 2 minibatches: 2 target_kl: 0 }");
+  LearnerCore core(WithAlgorithm(cfg, "ppo"));
+  Trajectory t = Rollout(core, 0)[0];
+  PpoAgent agent = MakeAgent(cfg);
+  auto update = [&] {
+    PpoStats stats;
+    agent.BeginUpdate({&t}, &stats);
+    agent.EstimateValues();
+    agent.ComputeAdvantages(&stats);
+    agent.Epochs(&stats);
+    agent.EndUpdate();
+    return stats;
+  };
+  update();  // seeds the observation normaliser; the policy does not move
+  const int n = t.agent_steps(), od = t.obs_dim, ad = t.alloc_dim;
+  Eigen::MatrixXf obs_n;
+  agent.actor().obs_norm().Normalize(Eigen::Map<const Eigen::MatrixXf>(t.obs.data(), od, n),
+                                     &obs_n);
+  Eigen::RowVectorXf logp;
+  nn::DiagGaussian<float>::LogProb(agent.actor().flight().Forward(obs_n), agent.actor().log_std(),
+                                   Eigen::Map<const Eigen::MatrixXf>(t.flight.data(), 2, n), &logp);
+  std::copy_n(logp.data(), n, t.logp_flight.data());
+  nn::Dirichlet<float>::LogProb(agent.actor().alloc().Forward(obs_n),
+                                Eigen::Map<const Eigen::MatrixXf>(t.alloc.data(), ad, n), &logp);
+  std::copy_n(logp.data(), n, t.logp_alloc.data());
+  const PpoStats stats = update();
+  EXPECT_LT(stats.approx_kl_flight, 1e-9);
+  EXPECT_LT(stats.approx_kl_alloc, 1e-9);
+  EXPECT_EQ(stats.clip_fraction_flight, 0.0);
+  EXPECT_EQ(stats.clip_fraction_alloc, 0.0);
+  double mean = 0;
+  for (float r : t.reward) mean += r / n;
+  EXPECT_NEAR(stats.extrinsic_reward, mean, 1e-6 * (1 + std::abs(mean)));
+}
+
+// Each sample's advantage stays with it through the shuffles: two epochs of one minibatch on a
+// batch whose behaviour log-probs are the agent's own (ratio 1 on the first epoch, whose
+// surrogate is then -mean(A) = 0 for normalised A), so the second epoch's surrogate is the first
+// step's improvement, -mean((r - 1) A) < 0 for both policies. Advantages paired with other
+// samples than their own would leave it near 0, of either sign: 96 samples (16 episodes) keep
+// that chance correlation small. Here -0.017 (flight) and -0.027 (allocation); -0.008 asked.
+TEST(PpoMinibatch, EachSampleKeepsItsOwnAdvantageThroughTheShuffles) {
+  const config::RunConfig cfg = SmallConfig(
+      "run { replicas: 16 } network { learning_rate: 0.003 } "
+      "ppo { epochs: 2 minibatches: 1 target_kl: 0 clip_epsilon: 10 gamma: 0 "
+      "scale_returns: false normalize_observations: false }");
+  LearnerCore core(WithAlgorithm(cfg, "ppo"));
+  Trajectory t = Rollout(core, 0)[0];
+  const int n = t.agent_steps(), od = t.obs_dim, ad = t.alloc_dim;
+  ASSERT_EQ(n, 96);
+  PpoAgent agent = MakeAgent(cfg);
+  const Eigen::Map<const Eigen::MatrixXf> obs(t.obs.data(), od, n);
+  Eigen::RowVectorXf logp;
+  nn::DiagGaussian<float>::LogProb(agent.actor().flight().Forward(obs), agent.actor().log_std(),
+                                   Eigen::Map<const Eigen::MatrixXf>(t.flight.data(), 2, n), &logp);
+  std::copy_n(logp.data(), n, t.logp_flight.data());
+  nn::Dirichlet<float>::LogProb(agent.actor().alloc().Forward(obs),
+                                Eigen::Map<const Eigen::MatrixXf>(t.alloc.data(), ad, n), &logp);
+  std::copy_n(logp.data(), n, t.logp_alloc.data());
+  PpoStats stats;
+  agent.BeginUpdate({&t}, &stats);
+  agent.EstimateValues();
+  agent.ComputeAdvantages(&stats);
+  agent.Epochs(&stats);
+  EXPECT_LT(stats.policy_loss_flight, -0.008);
+  EXPECT_LT(stats.policy_loss_alloc, -0.008);
+}
+
+// PPO's critic clips at network.max_grad_norm (Adam's epsilon 1e3, lr 1: the step is about
+// g / 1e3, so the clip shows): at 1e-9 it stays where it started.
+TEST(PpoCriticClip, TheCriticClipsAtNetworkMaxGradNorm) {
+  auto largest_move = [](double clip) {
+    config::RunConfig cfg = WithAlgorithm(
+        SmallConfig("network { adam_epsilon: 1e3 learning_rate: 1 } ppo { epochs: 1 }"), "ppo");
+    cfg.mutable_network()->set_max_grad_norm(clip);
+    LearnerCore core(cfg);
+    const std::vector<float> before = Params(core.ToCheckpoint(), 0, "critic");
+    EXPECT_FALSE(testing::Round(core, 0).empty());
+    const std::vector<float> after = Params(core.ToCheckpoint(), 0, "critic");
+    float most = 0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+      most = std::max(most, std::abs(after[i] - before[i]));
+    }
+    return most;
+  };
+  EXPECT_LT(largest_move(1e-9), 1e-7f);
+  EXPECT_GT(largest_move(0.5), 1e-5f);
+}
+
+// MAPPO's central critic takes ppo.epochs x ppo.minibatches Adam steps a round (3 x 2 = 6), and
+// every agent's figures carry its gradient norm.
+TEST(MappoUpdate, TheCentralCriticStepsEpochsTimesMinibatches) {
+  LearnerCore core(
+      WithAlgorithm(SmallConfig("ppo { epochs: 3 minibatches: 2 target_kl: 0 }"), "mappo"));
+  const std::vector<UpdateStats> stats = testing::Round(core, 0);
+  ASSERT_EQ(stats.size(), 4u);
+  for (const UpdateStats& s : stats) EXPECT_GT(s.Get("grad_norm_critic"), 0.0);
+  const checkpoint::Checkpoint c = core.ToCheckpoint();
+  ASSERT_EQ(c.algorithm_state().networks_size(), 1);
+  EXPECT_EQ(c.algorithm_state().networks(0).adam().step(), 6);
+}
+
+// The discriminator's agent pairs carry the agent's own allocations and its expert pairs the
+// expert's flights: the agent allocates (0.7, 0.3, 0, ...) and the expert uniformly; checked on
+// a second update, so that the previous update's expert draws cannot stand in for either.
+TEST(GailDiscriminatorInput, EachSideCarriesItsOwnActions) {
+  const config::RunConfig cfg = SmallConfig("gail { skip_accuracy: 1 }");
+  testing::DiscriminatorData data(cfg, 8, 0.25f);
+  data.alloc.setZero();
+  data.alloc.row(0).setConstant(0.7f);
+  data.alloc.row(1).setConstant(0.3f);
+  Rng rng(5);
+  GailDiscriminator d(cfg, data.obs_dim, data.alloc_dim, rng);
+  for (int update = 0; update < 2; ++update) {
+    d.Train(data.obs, data.obs_n, data.flight, data.alloc, data.expert, data.norm, rng);
+  }
+  const Eigen::MatrixXf& pairs = d.last_minibatch();
+  const int m = static_cast<int>(pairs.cols()) / 2, od = data.obs_dim, ad = data.alloc_dim;
+  for (int i = 0; i < m; ++i) {
+    EXPECT_EQ(pairs(od, i), 0.5f) << "expert flight, pair " << i;  // AddExpertPairs' 0.5
+    EXPECT_EQ(pairs(od, m + i), 0.25f) << "agent flight, pair " << i;
+    EXPECT_NEAR(pairs(od + 2, i), 1.0f / ad, 1e-7f) << "expert allocation, pair " << i;
+    EXPECT_EQ(pairs(od + 2, m + i), 0.7f) << "agent allocation, pair " << i;
+    EXPECT_EQ(pairs(od + 3, m + i), 0.3f) << "agent allocation, pair " << i;
+  }
+}
+
+// Without intrinsic_fraction the intrinsic reward enters scaled by alpha: alpha 0.5 adds half
+// of what alpha 1 adds, sample by sample.
+TEST(GailIntrinsicReward, AlphaScalesWhatIsAdded) {
+  const config::RunConfig cfg = SmallConfig("gail { intrinsic_fraction: 0 skip_accuracy: 1 }");
+  testing::DiscriminatorData data(cfg, 8, 0.25f);
+  Rng rng(5);
+  GailDiscriminator d(cfg, data.obs_dim, data.alloc_dim, rng);
+  d.Train(data.obs, data.obs_n, data.flight, data.alloc, data.expert, data.norm, rng);
+  Eigen::RowVectorXf full = Eigen::RowVectorXf::Zero(8), half = Eigen::RowVectorXf::Zero(8);
+  d.AddIntrinsicReward(1.0, &full);
+  d.AddIntrinsicReward(0.5, &half);
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_LT(full[i], 0.0f);
+    EXPECT_FLOAT_EQ(half[i], 0.5f * full[i]);
+  }
+}
+
+// A world of a round that lacks one of its UAVs is a logic error, whichever UAV it lacks.
+TEST(JoinWorlds, AWorldLackingAUavIsRefused) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "mappo"));
+  const std::vector<Trajectory> batch = Rollout(core, 0);
+  for (int missing = 0; missing < 4; ++missing) {
+    Round round;
+    for (int u = 0; u < 4; ++u) {
+      if (u != missing) round.batches.push_back({u, {&batch[u]}});
+    }
+    EXPECT_THROW(JoinWorlds(round, 4), std::logic_error) << "lacking UAV " << missing;
+  }
+}
+
+// A checkpoint carries the counters: env_steps (48 after a round) and episodes (2).
+TEST(RoundCounters, TheCheckpointCarriesEnvStepsAndEpisodes) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
+  ASSERT_FALSE(testing::Round(core, 0).empty());
+  const checkpoint::Checkpoint c = core.ToCheckpoint();
+  EXPECT_EQ(c.counters().env_steps(), 48);
+  EXPECT_EQ(c.counters().episodes(), 2);
+}
+
+// The weights a worker receives carry the observation normaliser's mean: after PPO's first
+// update, the mean of that batch (UAV 0's 12 steps).
+TEST(PpoNormaliser, TheExportedWeightsCarryTheNormalisersMean) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ppo"));
+  const Trajectory t = Rollout(core, 0)[0];
+  ASSERT_FALSE(testing::Round(core, 0).empty());
+  const ActorWeights w = core.Weights(0);
+  const int od = t.obs_dim;
+  for (int d : {0, 1, 2}) {
+    double mean = 0;
+    for (int c = 0; c < 12; ++c) mean += t.obs[c * od + d] / 12.0;
+    EXPECT_NEAR(w.obs_mean[d], mean, 1e-6) << "component " << d;
+  }
+}
+
+// The off-policy figures: replay_size is what the replay holds (12 transitions a round for
+// DDPG's agent, 24 after two), beside the round's transitions (12).
+TEST(OffPolicyFigures, ReplaySizeIsTheBuffersFill) {
+  LearnerCore core(WithAlgorithm(SmallConfig(), "ddpg"));
+  ASSERT_FALSE(testing::Round(core, 0).empty());
+  const std::vector<UpdateStats> stats = testing::Round(core, 1);
+  ASSERT_EQ(stats.size(), 4u);
+  EXPECT_EQ(stats[0].Get("replay_size"), 24.0);
+  EXPECT_EQ(stats[0].samples, 12);
 }
 
 }  // namespace
