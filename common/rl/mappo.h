@@ -42,6 +42,8 @@ class Mappo : public Algorithm {
   // The last round's central-critic inputs, raw: column (w R + r) T + s stacks every UAV's
   // observation at slot s of replica r of joined world w (R replicas, T slots).
   const Eigen::MatrixXf& joint_observations() const { return joint_obs_; }
+  // ...and as the central critic saw them, through the joint normaliser.
+  const Eigen::MatrixXf& joint_observations_normalized() const { return joint_obs_n_; }
   // Agent a, whose values() after an update are those its advantages used.
   PpoAgent& agent(int a) { return *agents_.at(a); }
 

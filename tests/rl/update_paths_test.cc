@@ -281,6 +281,7 @@ TEST(MappoUpdate, TheJointNormaliserTakesEachRoundsObservationsOnce) {
     for (int i = 0; i < count; ++i) task(i);
   };
   Eigen::MatrixXf seen[2];
+  nn::RunningMeanStd first_round(layout.num_uavs * layout.obs_dim);
   for (int b = 0; b < 2; ++b) {
     const std::vector<Trajectory> batch = Rollout(core, b);
     Round round;
@@ -295,7 +296,13 @@ TEST(MappoUpdate, TheJointNormaliserTakesEachRoundsObservationsOnce) {
     const checkpoint::RunningStats& stats = ckpt.algorithm_state().stats(0);
     ASSERT_EQ(seen[b].cols(), 12);
     EXPECT_EQ(stats.count(), 12.0 * (b + 1)) << "round " << b;
+    if (b == 0) first_round.Update(seen[0]);
     if (b == 1) {
+      // The second round's critic saw its observations through the first round's statistics
+      // alone: they are added after its epochs, not before.
+      Eigen::MatrixXf expected;
+      first_round.Normalize(seen[1], &expected);
+      EXPECT_TRUE(mappo.joint_observations_normalized().isApprox(expected, 1e-5f));
       ASSERT_EQ(stats.mean_size(), seen[1].rows());
       for (int d = 0; d < seen[1].rows(); ++d) {
         const double mean =

@@ -224,6 +224,46 @@ TEST_F(TransportTest, RunInfoRoundTripWithCopies) {
   EXPECT_EQ(moved.data().alloc_dim, 5u);
 }
 
+// A stranger's RunInfo that the waiter refuses does not end the wait at once: the real
+// learner's, arriving within the grace (2 s; here 1 s after the stranger's), is taken.
+TEST_F(TransportTest, ARefusedRunInfoLeavesTheGraceForTheRealLearners) {
+  auto info = std::make_unique<uavmec_RunInfo>();
+  std::memset(info.get(), 0, sizeof(*info));
+  info->protocol_version = uavmec_kProtocolVersion;
+  info->num_uavs = 4;
+  info->obs_dim = 82;
+  info->flight_dim = 2;
+  info->alloc_dim = 5;
+  info->slots = 30;
+  info->replicas = 16;
+  info->groups = 1;
+  info->flight_params = 9794;
+  info->alloc_params = 9797;
+  const std::string run = RunName("_grace");
+  std::snprintf(info->run_id, sizeof(info->run_id), "%s", run.c_str());
+  RunSession stranger(run, TestDomain()), learner(run, TestDomain()), worker(run, TestDomain());
+  Writer<uavmec_RunInfo> stranger_writer(stranger.publisher()), writer(learner.publisher());
+  std::snprintf(info->learner_id, sizeof(info->learner_id), "%s", "stranger");
+  stranger_writer.Write(*info);
+  std::thread later([&] {
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    auto real = std::make_unique<uavmec_RunInfo>(*info);
+    std::snprintf(real->learner_id, sizeof(real->learner_id), "%s", "real");
+    writer.Write(*real);
+  });
+  std::unique_ptr<uavmec_RunInfo> got;
+  try {
+    got = WaitForRunInfo(worker, run, TestDomain(), 10.0, [](const uavmec_RunInfo& i) {
+      return std::string(i.learner_id) == "real" ? "" : "not this run's learner";
+    });
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "the wait ended on the stranger's RunInfo: " << e.what();
+  }
+  later.join();
+  ASSERT_NE(got, nullptr);
+  EXPECT_STREQ(got->learner_id, "real");
+}
+
 TEST_F(TransportTest, StatusRoundTrips) {
   uavmec_LearnerStatus learner{};
   std::snprintf(learner.process_id, sizeof(learner.process_id), "%s", "learner@host:1");
