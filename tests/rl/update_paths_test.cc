@@ -1000,28 +1000,31 @@ TEST(NetworkWidths, EachNetworkFromItsOwnSetting) {
   }
 }
 
-// The discriminator clips its gradient at network.max_grad_norm (Adam's epsilon 1e3 and lr 1 make
-// the step about g / 1e3, so the clip shows): at 1e-9 its weights stay where they started, at 0.5
-// they move. skip_accuracy 1 keeps D training whatever its accuracy.
+// How far one round moves agent 0's network `name` at network.max_grad_norm `clip`, with Adam's
+// epsilon 1e3 and lr 1: the step is then about g / 1e3, so a clip shows in it.
+float LargestMoveAtClip(const char* algo, const std::string& extra, const std::string& name,
+                        double clip) {
+  config::RunConfig cfg =
+      WithAlgorithm(SmallConfig("network { adam_epsilon: 1e3 learning_rate: 1 } " + extra), algo);
+  cfg.mutable_network()->set_max_grad_norm(clip);
+  LearnerCore core(cfg);
+  if (std::string(algo) == "dppoil") testing::FillExpert(core);
+  const std::vector<float> before = Params(core.ToCheckpoint(), 0, name);
+  EXPECT_FALSE(testing::Round(core, 0).empty());
+  const std::vector<float> after = Params(core.ToCheckpoint(), 0, name);
+  float most = 0;
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    most = std::max(most, std::abs(after[i] - before[i]));
+  }
+  return most;
+}
+
+// The discriminator clips its gradient at network.max_grad_norm: at 1e-9 its weights stay where
+// they started, at 0.5 they move. skip_accuracy 1 keeps D training whatever its accuracy.
 TEST(GailDiscriminatorClip, TheDiscriminatorClipsAtNetworkMaxGradNorm) {
-  auto largest_move = [](double clip) {
-    config::RunConfig cfg = WithAlgorithm(
-        SmallConfig("network { adam_epsilon: 1e3 learning_rate: 1 } gail { skip_accuracy: 1 }"),
-        "dppoil");
-    cfg.mutable_network()->set_max_grad_norm(clip);
-    LearnerCore core(cfg);
-    testing::FillExpert(core);
-    const std::vector<float> before = Params(core.ToCheckpoint(), 0, "discriminator");
-    EXPECT_FALSE(testing::Round(core, 0).empty());
-    const std::vector<float> after = Params(core.ToCheckpoint(), 0, "discriminator");
-    float most = 0;
-    for (std::size_t i = 0; i < before.size(); ++i) {
-      most = std::max(most, std::abs(after[i] - before[i]));
-    }
-    return most;
-  };
-  EXPECT_LT(largest_move(1e-9), 1e-7f);
-  EXPECT_GT(largest_move(0.5), 1e-5f);
+  const std::string extra = "gail { skip_accuracy: 1 }";
+  EXPECT_LT(LargestMoveAtClip("dppoil", extra, "discriminator", 1e-9), 1e-7f);
+  EXPECT_GT(LargestMoveAtClip("dppoil", extra, "discriminator", 0.5), 1e-5f);
 }
 
 // The critic learns what it is shown: the same batch update after update, with lambda 1 (the
@@ -1146,25 +1149,10 @@ TEST(PpoMinibatch, EachSampleKeepsItsOwnAdvantageThroughTheShuffles) {
   EXPECT_LT(stats.policy_loss_alloc, -0.008);
 }
 
-// PPO's critic clips at network.max_grad_norm (Adam's epsilon 1e3, lr 1: the step is about
-// g / 1e3, so the clip shows): at 1e-9 it stays where it started.
+// PPO's critic clips at network.max_grad_norm: at 1e-9 it stays where it started.
 TEST(PpoCriticClip, TheCriticClipsAtNetworkMaxGradNorm) {
-  auto largest_move = [](double clip) {
-    config::RunConfig cfg = WithAlgorithm(
-        SmallConfig("network { adam_epsilon: 1e3 learning_rate: 1 } ppo { epochs: 1 }"), "ppo");
-    cfg.mutable_network()->set_max_grad_norm(clip);
-    LearnerCore core(cfg);
-    const std::vector<float> before = Params(core.ToCheckpoint(), 0, "critic");
-    EXPECT_FALSE(testing::Round(core, 0).empty());
-    const std::vector<float> after = Params(core.ToCheckpoint(), 0, "critic");
-    float most = 0;
-    for (std::size_t i = 0; i < before.size(); ++i) {
-      most = std::max(most, std::abs(after[i] - before[i]));
-    }
-    return most;
-  };
-  EXPECT_LT(largest_move(1e-9), 1e-7f);
-  EXPECT_GT(largest_move(0.5), 1e-5f);
+  EXPECT_LT(LargestMoveAtClip("ppo", "ppo { epochs: 1 }", "critic", 1e-9), 1e-7f);
+  EXPECT_GT(LargestMoveAtClip("ppo", "ppo { epochs: 1 }", "critic", 0.5), 1e-5f);
 }
 
 // MAPPO's central critic takes ppo.epochs x ppo.minibatches Adam steps a round (3 x 2 = 6), and

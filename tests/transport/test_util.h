@@ -26,6 +26,22 @@ inline RunDims SmallDims() {
   return d;
 }
 
+// The paper scenario's RunInfo (N = 4, obs 82, S + 1 = 5, T = 30, E = 16, one group), valid.
+inline uavmec_RunInfo ValidRunInfo() {
+  uavmec_RunInfo info{};
+  info.protocol_version = uavmec_kProtocolVersion;
+  info.num_uavs = 4;
+  info.obs_dim = 82;
+  info.flight_dim = 2;
+  info.alloc_dim = 5;
+  info.slots = 30;
+  info.replicas = 16;
+  info.groups = 1;
+  info.flight_params = 9794;
+  info.alloc_params = 9797;
+  return info;
+}
+
 // Distinct, exactly representable values so that a round trip can be compared bit for bit.
 inline std::vector<float> Ramp(size_t n, float start) {
   std::vector<float> v(n);

@@ -227,18 +227,7 @@ TEST_F(TransportTest, RunInfoRoundTripWithCopies) {
 // A stranger's RunInfo that the waiter refuses does not end the wait at once: the real
 // learner's, arriving within the grace (2 s; here 1 s after the stranger's), is taken.
 TEST_F(TransportTest, ARefusedRunInfoLeavesTheGraceForTheRealLearners) {
-  auto info = std::make_unique<uavmec_RunInfo>();
-  std::memset(info.get(), 0, sizeof(*info));
-  info->protocol_version = uavmec_kProtocolVersion;
-  info->num_uavs = 4;
-  info->obs_dim = 82;
-  info->flight_dim = 2;
-  info->alloc_dim = 5;
-  info->slots = 30;
-  info->replicas = 16;
-  info->groups = 1;
-  info->flight_params = 9794;
-  info->alloc_params = 9797;
+  auto info = std::make_unique<uavmec_RunInfo>(testing::ValidRunInfo());
   const std::string run = RunName("_grace");
   std::snprintf(info->run_id, sizeof(info->run_id), "%s", run.c_str());
   RunSession stranger(run, TestDomain()), learner(run, TestDomain()), worker(run, TestDomain());

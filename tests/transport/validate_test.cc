@@ -16,6 +16,7 @@ namespace {
 
 using testing::SmallDims;
 using testing::TrajectoryData;
+using testing::ValidRunInfo;
 using testing::WeightsData;
 
 bool Mentions(const SampleCheck& c, const std::string& field) {
@@ -139,22 +140,6 @@ TEST(ValidateTest, PolicyWeightsChecks) {
   RunDims deterministic = SmallDims();
   deterministic.actor_kind = 1;
   EXPECT_TRUE(CheckPolicyWeights(other_kind.sample, deterministic).ok());
-}
-
-// The paper scenario's RunInfo (N = 4, obs 82, S + 1 = 5, T = 30, E = 16, one group).
-uavmec_RunInfo ValidRunInfo() {
-  uavmec_RunInfo info{};
-  info.protocol_version = uavmec_kProtocolVersion;
-  info.num_uavs = 4;
-  info.obs_dim = 82;
-  info.flight_dim = 2;
-  info.alloc_dim = 5;
-  info.slots = 30;
-  info.replicas = 16;
-  info.groups = 1;
-  info.flight_params = 9794;
-  info.alloc_params = 9797;
-  return info;
 }
 
 TEST(ValidateTest, RunInfoChecks) {
