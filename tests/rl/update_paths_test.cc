@@ -1075,6 +1075,21 @@ TEST(CriticFit, MappoCentralCriticFitsTheReturnsOfARoundItSeesAgain) {
   for (const UpdateStats& s : stats) EXPECT_GT(s.Get("explained_variance"), 0.9);
 }
 
+// Writes into t the behaviour log-probs the agent's own policy gives t's actions on obs_n (t's
+// observations as the agent sees them), so that an update on t starts at ratio 1.
+void StampOwnLogProbs(PpoAgent& agent, const Eigen::MatrixXf& obs_n, Trajectory* t) {
+  const int n = t->agent_steps();
+  Eigen::RowVectorXf logp;
+  nn::DiagGaussian<float>::LogProb(agent.actor().flight().Forward(obs_n), agent.actor().log_std(),
+                                   Eigen::Map<const Eigen::MatrixXf>(t->flight.data(), 2, n),
+                                   &logp);
+  std::copy_n(logp.data(), n, t->logp_flight.data());
+  nn::Dirichlet<float>::LogProb(agent.actor().alloc().Forward(obs_n),
+                                Eigen::Map<const Eigen::MatrixXf>(t->alloc.data(), t->alloc_dim, n),
+                                &logp);
+  std::copy_n(logp.data(), n, t->logp_alloc.data());
+}
+
 // Each minibatch column keeps its own sample's behaviour log-probs and actions: a second update
 // on a batch whose log-probs the agent's own (unmoved: lr 1e-30) policy computed sees a ratio of
 // exactly 1 on every sample, so its approx-KL is ~0 and nothing is clipped, over two shuffled
@@ -1095,17 +1110,11 @@ TEST(PpoMinibatch, EachColumnKeepsItsOwnBehaviourLogProbsAndActions) {
     return stats;
   };
   update();  // seeds the observation normaliser; the policy does not move
-  const int n = t.agent_steps(), od = t.obs_dim, ad = t.alloc_dim;
+  const int n = t.agent_steps();
   Eigen::MatrixXf obs_n;
-  agent.actor().obs_norm().Normalize(Eigen::Map<const Eigen::MatrixXf>(t.obs.data(), od, n),
+  agent.actor().obs_norm().Normalize(Eigen::Map<const Eigen::MatrixXf>(t.obs.data(), t.obs_dim, n),
                                      &obs_n);
-  Eigen::RowVectorXf logp;
-  nn::DiagGaussian<float>::LogProb(agent.actor().flight().Forward(obs_n), agent.actor().log_std(),
-                                   Eigen::Map<const Eigen::MatrixXf>(t.flight.data(), 2, n), &logp);
-  std::copy_n(logp.data(), n, t.logp_flight.data());
-  nn::Dirichlet<float>::LogProb(agent.actor().alloc().Forward(obs_n),
-                                Eigen::Map<const Eigen::MatrixXf>(t.alloc.data(), ad, n), &logp);
-  std::copy_n(logp.data(), n, t.logp_alloc.data());
+  StampOwnLogProbs(agent, obs_n, &t);
   const PpoStats stats = update();
   EXPECT_LT(stats.approx_kl_flight, 1e-9);
   EXPECT_LT(stats.approx_kl_alloc, 1e-9);
@@ -1129,17 +1138,10 @@ TEST(PpoMinibatch, EachSampleKeepsItsOwnAdvantageThroughTheShuffles) {
       "scale_returns: false normalize_observations: false }");
   LearnerCore core(WithAlgorithm(cfg, "ppo"));
   Trajectory t = Rollout(core, 0)[0];
-  const int n = t.agent_steps(), od = t.obs_dim, ad = t.alloc_dim;
-  ASSERT_EQ(n, 96);
+  ASSERT_EQ(t.agent_steps(), 96);
   PpoAgent agent = MakeAgent(cfg);
-  const Eigen::Map<const Eigen::MatrixXf> obs(t.obs.data(), od, n);
-  Eigen::RowVectorXf logp;
-  nn::DiagGaussian<float>::LogProb(agent.actor().flight().Forward(obs), agent.actor().log_std(),
-                                   Eigen::Map<const Eigen::MatrixXf>(t.flight.data(), 2, n), &logp);
-  std::copy_n(logp.data(), n, t.logp_flight.data());
-  nn::Dirichlet<float>::LogProb(agent.actor().alloc().Forward(obs),
-                                Eigen::Map<const Eigen::MatrixXf>(t.alloc.data(), ad, n), &logp);
-  std::copy_n(logp.data(), n, t.logp_alloc.data());
+  // normalize_observations is off: the agent sees the raw observations.
+  StampOwnLogProbs(agent, Eigen::Map<const Eigen::MatrixXf>(t.obs.data(), t.obs_dim, 96), &t);
   PpoStats stats;
   agent.BeginUpdate({&t}, &stats);
   agent.EstimateValues();
