@@ -10,9 +10,9 @@
 add_library(uavmec_base INTERFACE)
 target_include_directories(uavmec_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
-add_library(uavmec_process STATIC process/process.cc)
+add_library(uavmec_process STATIC process/process.cc process/wait_policy.cc)
 target_include_directories(uavmec_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(uavmec_process PUBLIC spdlog::spdlog)
+target_link_libraries(uavmec_process PUBLIC spdlog::spdlog uavmec_base)
 
 add_library(uavmec_sim STATIC
   sim/physics.cc sim/layout.cc sim/sub_area.cc sim/world.cc sim/heuristic_policies.cc)

@@ -113,6 +113,53 @@ void ValidateMessage(const Message& m, const std::string& prefix) {
   }
 }
 
+std::string FieldValue(const Message& m, const FieldDescriptor* f, int index) {
+  std::string s;
+  google::protobuf::TextFormat::PrintFieldValueToString(m, f, index, &s);
+  return s;
+}
+
+bool FirstDifference(const Message& a, const Message& b, const std::string& prefix,
+                     std::string* out) {
+  const auto* d = a.GetDescriptor();
+  const auto* ra = a.GetReflection();
+  const auto* rb = b.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
+    const bool is_message = f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE;
+    if (f->is_repeated()) {
+      const int na = ra->FieldSize(a, f), nb = rb->FieldSize(b, f);
+      for (int j = 0; j < std::min(na, nb); ++j) {
+        const std::string at = path + "[" + std::to_string(j) + "]";
+        if (is_message) {
+          if (FirstDifference(ra->GetRepeatedMessage(a, f, j), rb->GetRepeatedMessage(b, f, j), at,
+                              out)) {
+            return true;
+          }
+        } else if (FieldValue(a, f, j) != FieldValue(b, f, j)) {
+          *out = at + " is " + FieldValue(a, f, j) + " here, " + FieldValue(b, f, j) +
+                 " at the learner";
+          return true;
+        }
+      }
+      if (na != nb) {
+        *out = path + " has " + std::to_string(na) + " entries here, " + std::to_string(nb) +
+               " at the learner";
+        return true;
+      }
+    } else if (is_message) {
+      // GetMessage gives the default instance of an unset field, so unset and all-default match.
+      if (FirstDifference(ra->GetMessage(a, f), rb->GetMessage(b, f), path, out)) return true;
+    } else if (FieldValue(a, f, -1) != FieldValue(b, f, -1)) {
+      *out = path + " is " + FieldValue(a, f, -1) + " here, " + FieldValue(b, f, -1) +
+             " at the learner";
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 void MaterializeDefaults(Message* message) {
@@ -270,6 +317,21 @@ RunConfig RolloutPart(const RunConfig& c) {
 }
 
 std::uint64_t RolloutConfigHash(const RunConfig& c) { return ConfigHash(RolloutPart(c)); }
+
+std::string ConfigDifference(const RunConfig& mine, const RunConfig& learners) {
+  std::string out;
+  FirstDifference(mine, learners, "", &out);
+  return out;
+}
+
+std::string RolloutMismatch(const RunConfig& mine, std::uint64_t learners_hash,
+                            const RunConfig* learners, const std::string& unreadable) {
+  if (RolloutConfigHash(mine) == learners_hash) return "";
+  if (!learners) return "the learner's config text does not parse here (" + unreadable + ")";
+  const std::string diff = ConfigDifference(RolloutPart(mine), RolloutPart(*learners));
+  return diff.empty() ? "hashes differ but no field does (a different build of config.proto?)"
+                      : diff;
+}
 
 sim::SimParams ToSimParams(const RunConfig& c) {
   const Scenario& s = c.scenario();

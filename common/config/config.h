@@ -43,6 +43,17 @@ std::uint64_t ConfigHash(const RunConfig& config);
 RunConfig RolloutPart(const RunConfig& config);
 std::uint64_t RolloutConfigHash(const RunConfig& config);
 
+// The first field (in declaration order, depth first) whose value differs, as
+// "scenario.num_sds is 50 here, 100 at the learner"; empty if none does.
+std::string ConfigDifference(const RunConfig& mine, const RunConfig& learners);
+
+// Why a process whose config is `mine` may not roll out for a learner that announced
+// `learners_hash` (its RolloutConfigHash) and the config `learners` (nullptr when its text did not
+// parse, `unreadable` saying why): "" when the hashes agree, else the first rollout field that
+// differs (ConfigDifference of the two RolloutParts).
+std::string RolloutMismatch(const RunConfig& mine, std::uint64_t learners_hash,
+                            const RunConfig* learners, const std::string& unreadable = "");
+
 // q = -1 resolves to min(3, N - 1) here.
 sim::SimParams ToSimParams(const RunConfig& config);
 

@@ -243,7 +243,7 @@ std::vector<UpdateStats> LearnerCore::UpdateReady() {
       env_steps_ += t.agent_steps();
     }
   }
-  const auto update_start = std::chrono::steady_clock::now();
+  const std::int64_t update_start = MonotonicNs();
   std::vector<UpdateStats> stats = algorithm_->Update(
       round, [this](int count, const std::function<void(int)>& task) { RunParallel(count, task); });
   last_update_s_ = SecondsSince(update_start);

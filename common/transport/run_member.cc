@@ -1,6 +1,5 @@
 #include "transport/run_member.h"
 
-#include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -8,6 +7,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <set>
 
 #include "base/clock.h"
@@ -22,63 +22,14 @@ namespace {
 constexpr dds_duration_t kWaitSlice = DDS_MSECS(50);
 constexpr int64_t kRefusalGraceNs = 2'000'000'000;
 
-dds_duration_t Seconds(double s) { return static_cast<dds_duration_t>(s * 1e9); }
-
-std::string FieldValue(const google::protobuf::Message& m,
-                       const google::protobuf::FieldDescriptor* f, int index) {
-  std::string s;
-  google::protobuf::TextFormat::PrintFieldValueToString(m, f, index, &s);
-  return s;
-}
-
-bool FirstDifference(const google::protobuf::Message& a, const google::protobuf::Message& b,
-                     const std::string& prefix, std::string* out) {
-  using google::protobuf::FieldDescriptor;
-  const auto* d = a.GetDescriptor();
-  const auto* ra = a.GetReflection();
-  const auto* rb = b.GetReflection();
-  for (int i = 0; i < d->field_count(); ++i) {
-    const FieldDescriptor* f = d->field(i);
-    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
-    const bool is_message = f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE;
-    if (f->is_repeated()) {
-      const int na = ra->FieldSize(a, f), nb = rb->FieldSize(b, f);
-      for (int j = 0; j < std::min(na, nb); ++j) {
-        const std::string at = path + "[" + std::to_string(j) + "]";
-        if (is_message) {
-          if (FirstDifference(ra->GetRepeatedMessage(a, f, j), rb->GetRepeatedMessage(b, f, j), at,
-                              out)) {
-            return true;
-          }
-        } else if (FieldValue(a, f, j) != FieldValue(b, f, j)) {
-          *out = at + " is " + FieldValue(a, f, j) + " here, " + FieldValue(b, f, j) +
-                 " at the learner";
-          return true;
-        }
-      }
-      if (na != nb) {
-        *out = path + " has " + std::to_string(na) + " entries here, " + std::to_string(nb) +
-               " at the learner";
-        return true;
-      }
-    } else if (is_message) {
-      // GetMessage gives the default instance of an unset field, so unset and all-default match.
-      if (FirstDifference(ra->GetMessage(a, f), rb->GetMessage(b, f), path, out)) return true;
-    } else if (FieldValue(a, f, -1) != FieldValue(b, f, -1)) {
-      *out = path + " is " + FieldValue(a, f, -1) + " here, " + FieldValue(b, f, -1) +
-             " at the learner";
-      return true;
-    }
-  }
-  return false;
-}
-
 }  // namespace
 
-std::string ConfigDifference(const config::RunConfig& mine, const config::RunConfig& learners) {
-  std::string out;
-  FirstDifference(mine, learners, "", &out);
-  return out;
+config::RunConfig LoadJoinConfig(const JoinOptions& join) {
+  config::RunConfig cfg = config::LoadConfigFile(join.config_path);
+  if (join.seed) cfg.mutable_run()->set_seed(*join.seed);
+  cfg.mutable_run()->set_name(join.run);
+  config::ValidateConfig(cfg);
+  return cfg;
 }
 
 std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
@@ -90,7 +41,7 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
   std::string refusal;
   int64_t refused_ns = 0;
   std::set<std::string> logged;
-  const int64_t deadline = MonotonicNs() + Seconds(timeout_s);
+  const int64_t deadline = MonotonicNs() + NsFromSeconds(timeout_s);
   while (!got) {
     process::ThrowIfStopped();
     // RunInfo has no sequences (its strings are inline arrays), so a plain copy owns everything.
@@ -142,16 +93,11 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
 
 config::RunConfig WithLearnersChoices(const config::RunConfig& mine, const uavmec_RunInfo& info) {
   config::RunConfig c = mine;
+  c.mutable_run()->set_replicas(static_cast<int>(info.replicas));
   c.mutable_run()->set_groups(static_cast<int>(info.groups));
   c.mutable_run()->set_sync(info.sync_mode);
   c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
   return c;
-}
-
-std::string IncarnationText(uint64_t incarnation) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(incarnation));
-  return buf;
 }
 
 config::RunConfig LearnerConfig(const uavmec_RunInfo& info) {
@@ -159,15 +105,16 @@ config::RunConfig LearnerConfig(const uavmec_RunInfo& info) {
 }
 
 std::string ConfigMismatch(const config::RunConfig& mine, const uavmec_RunInfo& info) {
-  if (config::RolloutConfigHash(mine) == info.config_hash) return "";
-  std::string diff;
+  std::optional<config::RunConfig> learners;
+  std::string unreadable;
   try {
-    diff = ConfigDifference(config::RolloutPart(mine), config::RolloutPart(LearnerConfig(info)));
+    learners = LearnerConfig(info);
   } catch (const std::exception& e) {
-    diff = std::string("the learner's config text does not parse here (") + e.what() + ")";
+    unreadable = e.what();
   }
-  if (diff.empty()) diff = "hashes differ but no field does (a different build of config.proto?)";
-  return "config mismatch with the learner: " + diff;
+  const std::string diff =
+      config::RolloutMismatch(mine, info.config_hash, learners ? &*learners : nullptr, unreadable);
+  return diff.empty() ? "" : "config mismatch with the learner: " + diff;
 }
 
 void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info) {

@@ -7,9 +7,11 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
+#include "base/incarnation.h"
 #include "config.pb.h"
 #include "process/process.h"
 #include "transport/endpoint.h"
@@ -17,14 +19,22 @@
 
 namespace uavmec::transport {
 
-// How often a process that waits says what it waits for (log line and status topic).
-inline constexpr double kWaitReportS = 5;
 // A learner not heard for this long is taken for gone (when another one stands by).
 inline constexpr double kLearnerHeardS = 3;
 
-// The first field (in declaration order, depth first) whose value differs, as
-// "scenario.num_sds is 50 here, 100 at the learner"; empty if none does.
-std::string ConfigDifference(const config::RunConfig& mine, const config::RunConfig& learners);
+// What a process that joins a run is told on its command line (join_cli.h adds the flags): the
+// same for the rollout worker and the expert generator.
+struct JoinOptions {
+  std::string config_path;  // the run config, as the learner's
+  std::string run;          // the run name (the DDS partition)
+  int domain = 0;
+  std::optional<std::uint64_t> seed;  // overrides run.seed
+  double learner_timeout_s = 30;      // for the RunInfo at the start
+};
+
+// The config file of `join` with its overrides (seed, run name), validated; throws
+// config::ConfigError naming the field.
+config::RunConfig LoadJoinConfig(const JoinOptions& join);
 
 // Why a RunInfo will not do for this process ("" when it will): the config check, for one.
 using RunInfoFilter = std::function<std::string(const uavmec_RunInfo&)>;
@@ -48,12 +58,13 @@ void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info);
 // The learner config inside a RunInfo (its config_text); throws config::ConfigError.
 config::RunConfig LearnerConfig(const uavmec_RunInfo& info);
 
-// `mine` with what only the learner chooses (its --groups, --async, --sync-lag) taken from
-// RunInfo, so that a config file that does not repeat them is not a mismatch.
+// `mine` with what only the learner chooses (its --replicas, --groups, --async, --sync-lag) taken
+// from RunInfo, so that a config file that does not repeat them is not a mismatch: the batch
+// shape of a run is the learner's, as the protocol's episode ids are (docs/architecture.md).
 config::RunConfig WithLearnersChoices(const config::RunConfig& mine, const uavmec_RunInfo& info);
 
-// An incarnation as every process prints it: 16 hex digits.
-std::string IncarnationText(uint64_t incarnation);
+// An incarnation as every process prints it (base/incarnation.h).
+using uavmec::IncarnationText;
 
 // The learners' LearnerStatus (best-effort, so read often). A process follows one learner
 // incarnation (Follow): finished, expert_full, the silence clock and the wait figures are that

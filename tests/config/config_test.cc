@@ -562,3 +562,39 @@ TEST(Config, AnExplicitObservedUavsIsKeptAsItIsZeroToo) {
 
 }  // namespace
 }  // namespace uavmec::config
+
+namespace uavmec::config {
+namespace {
+
+// The named diff a worker or the expert prints when its config will not do for the learner's.
+TEST(ConfigComparison, TheFirstDifferingFieldIsNamedWithBothValues) {
+  const RunConfig base = DefaultConfig();
+  RunConfig mine = base;
+  mine.mutable_scenario()->set_num_sds(50);
+  mine.mutable_reward()->set_w_off(0.25);  // later in declaration order: not the one named
+  EXPECT_EQ(ConfigDifference(mine, base), "scenario.num_sds is 50 here, 100 at the learner");
+  EXPECT_EQ(ConfigDifference(base, base), "");
+  RunConfig weights = base;
+  weights.mutable_network()->set_hidden(32);
+  EXPECT_EQ(ConfigDifference(weights, base), "network.hidden is 32 here, " +
+                                                 std::to_string(base.network().hidden()) +
+                                                 " at the learner");
+}
+
+TEST(ConfigComparison, RolloutMismatchIsEmptyForTheLearnersHashAndNamesTheFieldOtherwise) {
+  const RunConfig learners = DefaultConfig();
+  RunConfig mine = learners;
+  mine.mutable_ppo()->set_epochs(3);  // learner-only: no mismatch
+  EXPECT_EQ(RolloutMismatch(mine, RolloutConfigHash(learners), &learners), "");
+  mine.mutable_scenario()->set_slots(20);
+  EXPECT_EQ(RolloutMismatch(mine, RolloutConfigHash(learners), &learners),
+            "scenario.slots is 20 here, " + std::to_string(learners.scenario().slots()) +
+                " at the learner");
+  EXPECT_EQ(RolloutMismatch(learners, RolloutConfigHash(learners) ^ 1, &learners),
+            "hashes differ but no field does (a different build of config.proto?)");
+  EXPECT_EQ(RolloutMismatch(mine, RolloutConfigHash(learners), nullptr, "line 3: junk"),
+            "the learner's config text does not parse here (line 3: junk)");
+}
+
+}  // namespace
+}  // namespace uavmec::config

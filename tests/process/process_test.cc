@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "base/clock.h"
 #include "process/cli.h"
+#include "process/wait_policy.h"
 
 namespace uavmec::process {
 namespace {
@@ -73,6 +75,45 @@ TEST(ParseCommandLine, HelpIsOkABadLineIsAnErrorAGoodOneGoesOn) {
   EXPECT_EQ(Parse({"--bogus"}), kExitError);
   EXPECT_EQ(Parse({"--n", "12"}), kExitError);  // out of range
   EXPECT_EQ(Parse({"--n", "3", "--log-level", "warn"}), std::nullopt);
+}
+
+}  // namespace
+}  // namespace uavmec::process
+
+namespace uavmec::process {
+namespace {
+
+// The wait policy of every process that joins a run: the status at once and then once a second,
+// the stall exit once run.stall_timeout_s has passed (naming the wait), never with 0.
+TEST(WaitPolicy, PublishesTheStatusAtOnceThenEverySecond) {
+  int published = 0;
+  WaitPolicy wait(0, {[&] { ++published; }, nullptr});
+  const std::int64_t since = MonotonicNs();
+  wait.Waiting(since, "the first weights");
+  EXPECT_EQ(published, 1);
+  EXPECT_EQ(wait.waiting_for(), "the first weights");
+  wait.Waiting(since, "the first weights");
+  EXPECT_EQ(published, 1) << "not again within kWaitStatusS";
+  wait.Done();
+  EXPECT_EQ(wait.waiting_for(), "");
+}
+
+TEST(WaitPolicy, StallsOnceTheTimeoutHasPassedNamingTheWait) {
+  WaitPolicy wait(0.5, {});
+  const std::int64_t now = MonotonicNs();
+  EXPECT_NO_THROW(wait.Waiting(now - NsFromSeconds(0.4), "weights version 3"));
+  try {
+    wait.Waiting(now - NsFromSeconds(0.6), "weights version 3");
+    FAIL() << "no stall after 0.6 s of a 0.5 s timeout";
+  } catch (const ExitError& e) {
+    EXPECT_EQ(e.code(), kExitStalled);
+    EXPECT_STREQ(e.what(), "stalled: waited 0 s (run.stall_timeout_s) for weights version 3");
+  }
+}
+
+TEST(WaitPolicy, ATimeoutOfZeroWaitsForEver) {
+  WaitPolicy wait(0, {});
+  EXPECT_NO_THROW(wait.Waiting(MonotonicNs() - NsFromSeconds(1e6), "the learner"));
 }
 
 }  // namespace
