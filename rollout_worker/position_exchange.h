@@ -38,6 +38,9 @@ class StateLink {
   virtual void Receive(const std::function<void(const PeerState&)>& on_state) = 0;
   // Blocks until a state may have arrived, at most timeout_ns.
   virtual void WaitForData(std::int64_t timeout_ns) = 0;
+  // Before the first batch: lets the world's `peers` other workers appear (a volatile topic loses
+  // what is written before its reader matched; the lockstep recovers if they are late).
+  virtual void WaitForPeers(std::uint32_t /*peers*/) {}
 };
 
 // One episode batch's slot position (episode id of replica 0, slot), ordered as played.

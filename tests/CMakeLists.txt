@@ -54,7 +54,8 @@ uavmec_add_test(learner_test SOURCES learner/fragment_sequence_test.cc LIBS uavm
 uavmec_add_test(rollout_worker_test SOURCES rollout_worker/position_exchange_test.cc
                                            rollout_worker/weights_follower_test.cc
                                            rollout_worker/batch_schedule_test.cc
-                LIBS uavmec_worker_lib)
+                                           rollout_worker/worker_loop_test.cc
+                LIBS uavmec_worker_loop)
 
 foreach(part nn rl transport integration)
   add_subdirectory(${part})

@@ -1,0 +1,187 @@
+#include "rollout_worker/dds_links.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "sim/layout.h"
+#include "transport/convert.h"
+
+namespace uavmec::worker {
+namespace {
+
+constexpr dds_duration_t kMatchTimeout = DDS_SECS(10);
+// The peers' own match of this worker's writer completes within milliseconds of ours; without
+// this settle time the first slot-0 state is often lost to one of them.
+constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
+
+}  // namespace
+
+DdsStateLink::DdsStateLink(const transport::RunSession& session, const sim::SimParams& params,
+                           const transport::RunDims& dims, int group, int uav, LogOnceFn log_once)
+    : params_(params),
+      dims_(dims),
+      group_(group),
+      uav_(uav),
+      log_once_(std::move(log_once)),
+      reader_(session.subscriber()),
+      writer_(session.publisher()) {}
+
+void DdsStateLink::Send(std::uint32_t episode, std::uint32_t slot,
+                        const std::vector<double>& positions) {
+  uavmec_UavState s;
+  transport::BindUavState(group_, uav_, episode, slot, positions, &s);
+  writer_.Write(s);
+}
+
+void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state) {
+  reader_.Take([&](const uavmec_UavState& s, const dds_sample_info_t& info) {
+    if (s.group != static_cast<std::uint32_t>(group_) || s.uav == static_cast<std::uint32_t>(uav_))
+      return;
+    const sim::Bounds b =
+        sim::SubAreaBounds(params_, static_cast<int>(std::min(s.uav, dims_.num_uavs - 1)));
+    const transport::SampleCheck check =
+        transport::CheckUavState(s, dims_, transport::Box{b.x0, b.x1, b.y0, b.y1});
+    if (!check.ok()) {
+      log_once_("state " + std::to_string(s.uav) + transport::RejectCauseName(check.cause()),
+                "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
+      return;
+    }
+    if (owner_.Check(s.uav, info.publication_handle, reader_.handle()) ==
+        transport::Ownership::kImpostor) {
+      log_once_("state impostor " + std::to_string(s.uav),
+                "dropped UavState for uav " + std::to_string(s.uav) +
+                    " from a second writer while the first is there");
+      return;
+    }
+    on_state(PeerState{static_cast<int>(s.uav), s.episode, s.slot, s.positions._buffer});
+  });
+}
+
+void DdsStateLink::WaitForData(std::int64_t timeout_ns) { reader_.WaitForData(timeout_ns); }
+
+void DdsStateLink::WaitForPeers(std::uint32_t peers) {
+  if (!writer_.WaitForMatch(kMatchTimeout, peers) || !reader_.WaitForMatch(kMatchTimeout, peers)) {
+    spdlog::warn("only {} / {} of the {} peer workers matched after {} s; starting anyway",
+                 writer_.MatchedReaders(), reader_.MatchedWriters(), peers,
+                 kMatchTimeout / DDS_NSECS_IN_SEC);
+  }
+  dds_sleepfor(kMatchSettle);
+}
+
+DdsLearnerLink::DdsLearnerLink(const transport::RunSession& session, const config::RunConfig& cfg,
+                               const transport::RunDims& dims, const std::string& run, int group,
+                               int uav, LogOnceFn log_once)
+    : cfg_(cfg),
+      dims_(dims),
+      run_(run),
+      group_(group),
+      uav_(uav),
+      log_once_(std::move(log_once)),
+      process_id_(transport::ProcessId("worker")),
+      run_info_reader_(session.subscriber()),
+      weights_reader_(session.subscriber()),
+      trajectory_writer_(session.publisher()),
+      status_writer_(session.publisher()),
+      watch_(session) {}
+
+LearnerInfo DdsLearnerLink::LearnerOf(const uavmec_RunInfo& info) {
+  return LearnerInfo{std::string(info.learner_id), info.resumed_version};
+}
+
+// A learner that passes the checks (protocol, dimensions, this worker's config) is one this
+// worker may follow once its own is gone.
+void DdsLearnerLink::TakeLearners(
+    const std::function<void(std::uint64_t, const LearnerInfo&)>& on_learner) {
+  run_info_reader_.Take([&](const uavmec_RunInfo& info, const dds_sample_info_t&) {
+    if (announced_.count(info.incarnation)) return;
+    std::string why;
+    if (info.protocol_version != uavmec_kProtocolVersion) {
+      why = "protocol version " + std::to_string(info.protocol_version);
+    } else if (const auto check = transport::CheckRunInfo(info); !check.ok()) {
+      why = check.message();
+    } else if (transport::RunDims::FromRunInfo(info).obs_dim != dims_.obs_dim ||
+               info.num_uavs != dims_.num_uavs || info.actor_kind != dims_.actor_kind ||
+               info.flight_params != dims_.flight_params ||
+               info.alloc_params != dims_.alloc_params) {
+      why = "dimensions differ from this run's";
+    } else {
+      why = transport::ConfigMismatch(cfg_, info);
+    }
+    if (!why.empty()) {
+      log_once_("runinfo " + transport::IncarnationText(info.incarnation),
+                "ignoring the RunInfo of learner " + std::string(info.learner_id) + " (" +
+                    transport::IncarnationText(info.incarnation) + "): " + why);
+      return;
+    }
+    announced_.insert(info.incarnation);
+    on_learner(info.incarnation, LearnerOf(info));
+  });
+}
+
+// Each sample is validated in full before anything held is touched.
+void DdsLearnerLink::TakeWeights(
+    std::uint64_t followed,
+    const std::function<void(std::uint64_t, rl::ActorWeights)>& on_weights) {
+  weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
+    if (w.uav != static_cast<std::uint32_t>(uav_)) return;
+    const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
+    if (!check.ok()) {
+      log_once_(std::string("weights ") + transport::RejectCauseName(check.cause()),
+                "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
+      return;
+    }
+    if (w.incarnation == followed &&
+        weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
+            transport::Ownership::kImpostor) {
+      log_once_("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
+                                        " from a second writer claiming the learner " +
+                                        transport::IncarnationText(w.incarnation) +
+                                        " while its own writer is there");
+      return;
+    }
+    on_weights(w.incarnation, transport::ToWeights(w));
+  });
+}
+
+void DdsLearnerLink::WaitForWeights(std::int64_t timeout_ns) {
+  weights_reader_.WaitForData(timeout_ns);
+}
+
+bool DdsLearnerLink::MissesThisWorker() const {
+  return watch_.Missing(static_cast<std::uint32_t>(group_), static_cast<std::uint32_t>(uav_),
+                        dims_.num_uavs);
+}
+
+void DdsLearnerLink::WaitForLearnerReader() {
+  if (!trajectory_writer_.WaitForMatch(kMatchTimeout)) {
+    spdlog::warn("no Trajectory reader (learner) matched after {} s; starting anyway",
+                 kMatchTimeout / DDS_NSECS_IN_SEC);
+  }
+}
+
+bool DdsLearnerLink::TrySend(const rl::Trajectory& t) {
+  uavmec_Trajectory s;
+  transport::TrajectoryScratch keep;
+  transport::BindTrajectory(t, run_, &keep, &s);
+  return trajectory_writer_.TryWrite(s);
+}
+
+void DdsLearnerLink::PublishStatus(const WorkerReport& r) {
+  uavmec_WorkerStatus s;
+  std::memset(&s, 0, sizeof s);
+  transport::CopyString(s.process_id, sizeof s.process_id, process_id_);
+  transport::CopyString(s.run_id, sizeof s.run_id, run_);
+  s.group = group_;
+  s.uav = uav_;
+  s.episode = r.episode;
+  s.version = static_cast<std::uint32_t>(r.version);
+  s.timeouts = static_cast<std::uint32_t>(r.timeouts);
+  s.batches = static_cast<std::uint32_t>(r.batches);
+  s.incarnation = r.incarnation;
+  transport::CopyString(s.waiting_for, sizeof s.waiting_for, r.waiting_for);
+  status_writer_.Write(s);
+}
+
+}  // namespace uavmec::worker

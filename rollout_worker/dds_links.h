@@ -1,0 +1,95 @@
+// The rollout worker's two ports over DDS (worker.h's StateLink and LearnerLink): every inbound
+// sample validated against the run's dimensions and taken only from the writer that owns its
+// stream (transport/ownership.h), so the batch loop sees only what it may use.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <set>
+#include <string>
+
+#include "config.pb.h"
+#include "rollout_worker/learner_link.h"
+#include "rollout_worker/position_exchange.h"
+#include "sim/params.h"
+#include "transport/endpoint.h"
+#include "transport/ownership.h"
+#include "transport/run_member.h"
+#include "transport/validate.h"
+
+namespace uavmec::worker {
+
+// Logs `message` once per `key` (a warning), for drops that would otherwise repeat every sample.
+using LogOnceFn = std::function<void(const std::string& key, const std::string& message)>;
+
+// UavState over DDS for the position exchange: this worker's world (group) only, each state
+// validated against the run's dimensions and the sender's sub-area, and from the sender's own
+// writer while that writer is alive.
+class DdsStateLink : public StateLink {
+ public:
+  DdsStateLink(const transport::RunSession& session, const sim::SimParams& params,
+               const transport::RunDims& dims, int group, int uav, LogOnceFn log_once);
+  void Send(std::uint32_t episode, std::uint32_t slot,
+            const std::vector<double>& positions) override;
+  void Receive(const std::function<void(const PeerState&)>& on_state) override;
+  void WaitForData(std::int64_t timeout_ns) override;
+  // Waits until `peers` other workers match in both directions (a reader drops what a writer
+  // sends before the reader has matched it, even when the writer already sees the reader).
+  void WaitForPeers(std::uint32_t peers) override;
+
+ private:
+  const sim::SimParams params_;
+  const transport::RunDims dims_;
+  const int group_, uav_;
+  LogOnceFn log_once_;
+  transport::Reader<uavmec_UavState> reader_;
+  transport::WriterOwnership<std::uint32_t> owner_;  // by peer uav
+  transport::Writer<uavmec_UavState> writer_;
+};
+
+// RunInfo, PolicyWeights and LearnerStatus in; Trajectory and WorkerStatus out.
+class DdsLearnerLink : public LearnerLink {
+ public:
+  // `cfg` is the worker's config with the learner's choices applied: another learner's RunInfo is
+  // accepted only if it agrees with it (transport::ConfigMismatch) and with `dims`.
+  DdsLearnerLink(const transport::RunSession& session, const config::RunConfig& cfg,
+                 const transport::RunDims& dims, const std::string& run, int group, int uav,
+                 LogOnceFn log_once);
+
+  void TakeLearners(
+      const std::function<void(std::uint64_t, const LearnerInfo&)>& on_learner) override;
+  void TakeWeights(std::uint64_t followed,
+                   const std::function<void(std::uint64_t, rl::ActorWeights)>& on_weights) override;
+  void WaitForWeights(std::int64_t timeout_ns) override;
+  void Follow(std::uint64_t incarnation) override { watch_.Follow(incarnation); }
+  void PollStatus() override { watch_.Poll(); }
+  bool Finished() const override { return watch_.finished(); }
+  bool Alive(std::uint64_t incarnation) const override { return watch_.Alive(incarnation); }
+  double SilentFor() const override { return watch_.SilentFor(); }
+  void Rearm() override { watch_.Rearm(); }
+  std::int64_t WaitingBatch() const override { return watch_.waiting_batch(); }
+  bool MissesThisWorker() const override;
+  void WaitForLearnerReader() override;
+  bool TrySend(const rl::Trajectory& trajectory) override;
+  void PublishStatus(const WorkerReport& report) override;
+
+  // The learner of a RunInfo as the follower keeps it.
+  static LearnerInfo LearnerOf(const uavmec_RunInfo& info);
+
+ private:
+  const config::RunConfig cfg_;
+  const transport::RunDims dims_;
+  const std::string run_;
+  const int group_, uav_;
+  LogOnceFn log_once_;
+  const std::string process_id_;
+  transport::Reader<uavmec_RunInfo> run_info_reader_;
+  transport::Reader<uavmec_PolicyWeights> weights_reader_;
+  transport::WriterOwnership<std::uint64_t> weights_owner_;  // by learner incarnation
+  transport::Writer<uavmec_Trajectory> trajectory_writer_;
+  transport::Writer<uavmec_WorkerStatus> status_writer_;
+  transport::LearnerWatch watch_;
+  std::set<std::uint64_t> announced_;  // incarnations handed to the worker
+};
+
+}  // namespace uavmec::worker
