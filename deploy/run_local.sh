@@ -125,7 +125,7 @@ fi
 for ((g = 0; g < groups; g++)); do
   for ((u = 0; u < uavs; u++)); do
     start_role "worker of group $g, UAV $u" "$out/worker_g${g}_u${u}.log" worker "$bin/uavmec_worker" \
-      --uav "$u" --group "$g" --replicas "$replicas" --config "$out/config.pbtxt" --run "$run" --quiet
+      --uav "$u" --group "$g" --config "$out/config.pbtxt" --run "$run" --quiet
   done
 done
 echo "run $run: learner, $([ "$algo" = dppoil ] && echo "expert, ")$((groups * uavs)) workers$([ "$secure" -eq 1 ] && echo ", DDS Security ($([ "$signed" -eq 1 ] && echo signed || echo encrypted), PKI $pki)"); logs in $out"

@@ -1,7 +1,7 @@
 add_executable(uavmec_eval eval_main.cc)
 target_link_libraries(uavmec_eval PRIVATE uavmec_evaluation uavmec_rl uavmec_process CLI11::CLI11)
 
-add_library(uavmec_learner_lib STATIC inprocess.cc dds_learner.cc)
+add_library(uavmec_learner_lib STATIC run_driver.cc inprocess.cc dds_learner.cc)
 target_include_directories(uavmec_learner_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(uavmec_learner_lib PUBLIC uavmec_rl uavmec_transport uavmec_evaluation)
 

@@ -15,6 +15,14 @@ target_compile_definitions(integration_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(integration_test uavmec_learner uavmec_worker uavmec_expert)
 
+# The learner's RunDriver through both feeds: the in-process worlds and DDS with real workers.
+uavmec_add_test(run_driver_test SOURCES run_driver_test.cc
+                LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
+                TIMEOUT 150)
+target_compile_definitions(run_driver_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(run_driver_test uavmec_worker)
+
 # deploy/reproduce.sh on tiny budgets, in process (no DDS). Two runs of the script: ~115 s under
 # the sanitizers on a 2-core AVX2 machine with nothing else running.
 uavmec_add_test(reproduce_test SOURCES reproduce_test.cc LIBS nlohmann_json::nlohmann_json

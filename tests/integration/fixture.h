@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -29,7 +30,9 @@ constexpr char kSmall[] =
 class Integration : public ::testing::Test {
  protected:
   void SetUp() override {
-    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    // A parameterised test is named "Name/0": a slash has no place in a folder or partition.
+    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::replace(name.begin(), name.end(), '/', '_');
     dir_ = ::testing::TempDir() + "/uavmec_it_" + name + "_" + std::to_string(getpid());
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
@@ -77,9 +80,10 @@ class Integration : public ::testing::Test {
   std::unique_ptr<testing::Process> Worker(int uav, int group, const std::string& config,
                                            const std::string& tag = "",
                                            const std::vector<std::string>& extra = {}) {
+    // No --replicas: a worker takes E from the learner's RunInfo.
     std::vector<std::string> argv = {
         Bin("uavmec_worker"), "--uav", std::to_string(uav), "--group", std::to_string(group),
-        "--replicas",         "4",     "--config",          config};
+        "--config",           config};
     for (auto& a : Common()) argv.push_back(a);
     for (auto& a : extra) argv.push_back(a);
     return std::make_unique<testing::Process>(argv, dir_ + "/worker_g" + std::to_string(group) +

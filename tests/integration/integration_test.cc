@@ -614,8 +614,9 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
 }
 
 // Two worlds from the learner's --groups over a file that says one, played by workers whose
-// file says run.replicas 2 under their --replicas 4: each worker applies its own flag and adopts
-// the learner's groups (RunInfo) before comparing configs, so all eight join. Before any has
+// file says run.replicas 2: each worker adopts the learner's E and groups (RunInfo) before
+// comparing configs, so all eight join; one started with --replicas 2 (not the learner's 4) is
+// refused with exit 3, naming both. Before any has
 // joined, LearnerStatus names the missing senders of batch 0 as group x N + uav, 0..7; a worker
 // of group 2 (not below the run's 2) is refused; the finished status counts the 16 accepted
 // trajectories (2 versions x 2 groups x 4 UAVs).
@@ -646,6 +647,10 @@ TEST_F(Integration, TwoGroupsFromTheLearnersCommandLineAndTheWorkersOwnReplicas)
   ExpectExit(*stray, 3, 30s, "worker of group 2");
   EXPECT_NE(stray->Log().find("--group 2 is not below the run's 2 groups"), std::string::npos)
       << stray->Log();
+  auto other_e = Worker(1, 0, worker_cfg, "_other_e", {"--replicas", "2"});
+  ExpectExit(*other_e, 3, 30s, "worker with --replicas 2");
+  EXPECT_NE(other_e->Log().find("--replicas 2 differs from the learner's 4"), std::string::npos)
+      << other_e->Log();
 
   auto workers = Workers(worker_cfg, 2);
   std::int64_t trajectories = -1;

@@ -1,0 +1,147 @@
+#include "learner/run_driver.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "base/clock.h"
+#include "process/process.h"
+#include "process/wait_policy.h"
+#include "rl/checkpoint_io.h"
+
+namespace uavmec::learner {
+namespace {
+
+// How often the progress line is printed while the run goes on (and always at its end).
+constexpr double kProgressEveryS = 1;
+
+// Information for the operator; --quiet keeps only warnings and errors.
+template <typename... A>
+void Log(bool quiet, fmt::format_string<A...> format, A&&... args) {
+  if (!quiet) spdlog::info(format, std::forward<A>(args)...);
+}
+
+}  // namespace
+
+RunDriver::RunDriver(const LearnerOptions& options, DriverHooks hooks)
+    : o_(options),
+      hooks_(std::move(hooks)),
+      ckpt_path_(options.out_dir + "/latest.ckpt"),
+      core_(options.config, options.threads) {}
+
+bool RunDriver::StopRequested() const {
+  return hooks_.stop_requested ? hooks_.stop_requested() : process::StopRequested();
+}
+
+int RunDriver::Run(LearnerFeed& feed) {
+  const config::RunConfig& cfg = o_.config;
+  std::filesystem::create_directories(o_.out_dir);
+  for (const std::string& tmp : rl::RemoveStaleCheckpointTemps(ckpt_path_)) {
+    Log(o_.quiet, "removed {}, left by a learner killed while writing a checkpoint", tmp);
+  }
+  if (!o_.resume_dir.empty()) {
+    const std::string from = o_.resume_dir + "/latest.ckpt";
+    core_.Restore(rl::ReadCheckpointFile(from));
+    resumed_version_ = core_.min_version();
+    Log(o_.quiet, "resumed from {} at {} episodes, version {}", from, core_.episodes(),
+        core_.min_version());
+  }
+  feed.Start(core_, resumed_version_);
+  metrics_ = std::make_unique<rl::MetricsWriter>(
+      o_.out_dir + "/metrics.csv", !o_.resume_dir.empty(), core_.algorithm().MetricNames());
+  start_ns_ = last_print_ns_ = last_progress_ns_ = last_wait_log_ns_ = MonotonicNs();
+  start_episodes_ = core_.episodes();
+  feed.Begin(core_);
+  const std::int64_t total = cfg.run().episodes();
+  const double stall_s = cfg.run().stall_timeout_s();
+  bool stalled = false;
+  while (!StopRequested() && core_.episodes() < total) {
+    feed.Gather(core_);
+    std::vector<rl::UpdateStats> stats;
+    if (feed.ReadyToUpdate(core_)) stats = core_.UpdateReady();
+    feed.Updated(core_, !stats.empty());
+    if (!stats.empty()) {
+      last_progress_ns_ = MonotonicNs();
+      WriteRound(stats, feed);
+    }
+    const double idle = SecondsSince(last_progress_ns_);
+    feed.AfterRound(core_, idle);
+    // A feed that never waits (the in-process worlds) has no idle time, only long rounds.
+    if (feed.WaitingFor(core_).empty()) continue;
+    if (idle >= process::kWaitReportS && SecondsSince(last_wait_log_ns_) >= process::kWaitReportS) {
+      Log(o_.quiet, "waiting {:.0f} s for {}", idle, feed.WaitingFor(core_));
+      last_wait_log_ns_ = MonotonicNs();
+    }
+    if (stall_s > 0 && idle >= stall_s) {
+      stalled = true;
+      break;
+    }
+  }
+  if (checkpointed_updates_ != core_.updates()) Checkpoint();
+  const bool stopped = StopRequested() && !stalled && core_.episodes() < total;
+  WriteSummary(feed, !stopped && !stalled, stalled);
+  if (stalled) {
+    spdlog::error(
+        "stalled: no update for {:.0f} s (run.stall_timeout_s) while waiting for {}; checkpoint "
+        "{} written at version {}; exiting {}",
+        stall_s, feed.WaitingFor(core_), ckpt_path_, core_.min_version(), process::kExitStalled);
+    return process::kExitStalled;
+  }
+  if (stopped) {
+    spdlog::info("stopped by signal at {} episodes, version {}; checkpoint {} written",
+                 core_.episodes(), core_.min_version(), ckpt_path_);
+    return process::kExitOk;
+  }
+  feed.Finished(core_);
+  Log(o_.quiet, "finished: {} episodes, version {}, checkpoint {}, metrics {}/metrics.csv",
+      core_.episodes(), core_.min_version(), ckpt_path_, o_.out_dir);
+  return process::kExitOk;
+}
+
+void RunDriver::Checkpoint() {
+  rl::WriteCheckpointFile(ckpt_path_, core_.ToCheckpoint());
+  checkpointed_updates_ = core_.updates();
+}
+
+void RunDriver::WriteRound(const std::vector<rl::UpdateStats>& stats, LearnerFeed& feed) {
+  const std::int64_t now = MonotonicNs();
+  const rl::RoundMetrics m =
+      rl::MakeRoundMetrics(core_, stats, (now - start_ns_) * 1e-9, start_episodes_);
+  metrics_->Write(m);
+  const bool done = core_.episodes() >= o_.config.run().episodes();
+  if (core_.updates() % o_.config.run().checkpoint_every_updates() == 0 || done) Checkpoint();
+  if (!o_.quiet && (done || (now - last_print_ns_) * 1e-9 >= kProgressEveryS)) {
+    std::printf("%s%s\n", rl::ProgressLine(m, o_.config.run().episodes()).c_str(),
+                feed.ProgressSuffix().c_str());
+    std::fflush(stdout);
+    last_print_ns_ = now;
+  }
+}
+
+// What the run saw, for people and for the tests: versions, whether it stayed reproducible, drops
+// by cause, and the feed's own figures (acceptance per sender over DDS).
+void RunDriver::WriteSummary(const LearnerFeed& feed, bool finished, bool stalled) const {
+  eval::Json j;
+  j.BeginObject().Key("finished").Bool(finished);
+  j.Key("stalled").Bool(stalled);
+  if (stalled) j.Key("waiting_for").Str(feed.WaitingFor(core_));
+  j.Key("resumed_version").Int(resumed_version_);
+  j.Key("episodes").Int(core_.episodes()).Key("version").Int(core_.min_version());
+  j.Key("updates").Int(core_.updates());
+  const std::string why = feed.NotReproducibleBecause(core_);
+  j.Key("reproducible").Bool(why.empty()).Key("not_reproducible_because").Str(why);
+  j.Key("fallback_slots").Int(core_.fallback_slots());
+  j.Key("drops").BeginObject();
+  for (const auto& [cause, n] : core_.drops()) j.Key(cause.c_str()).Int(n);
+  j.EndObject();
+  feed.AddToSummary(&j);
+  j.EndObject();
+  const std::string path = o_.out_dir + "/learner_summary.json";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path);
+  std::fprintf(f, "%s\n", j.str().c_str());
+  std::fclose(f);
+}
+
+}  // namespace uavmec::learner
