@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "base/clock.h"
 #include "monitor/take.h"
 #include "process/process.h"
 #include "transport/check.h"
@@ -263,8 +264,8 @@ std::vector<ParticipantInfo> Discover(dds_entity_t participant, double wait_s) {
   const transport::Entity subscriptions(transport::Check(
       dds_create_reader(participant, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr),
       "dds_create_reader(DCPSSubscription)"));
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
-  while (std::chrono::steady_clock::now() < until) {
+  const std::int64_t until = MonotonicNs() + NsFromSeconds(wait_s);
+  while (MonotonicNs() < until) {
     process::ThrowIfStopped();
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }

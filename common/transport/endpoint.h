@@ -13,10 +13,12 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
 
+#include "base/clock.h"
 #include "transport/check.h"
 #include "transport/entity.h"
 #include "transport/qos.h"
@@ -45,10 +47,12 @@ Entity CreateTopic(dds_entity_t participant) {
 // status-condition waitset leaves the endpoint's status mask alone for the caller's own waitsets.
 template <typename CountFn>
 bool PollUntil(CountFn count, uint32_t target, dds_duration_t timeout) {
-  const dds_time_t deadline = timeout >= DDS_INFINITY ? DDS_NEVER : dds_time() + timeout;
+  // The process layer's one clock (base/clock.h): dds_time() is the wall clock, which may jump.
+  const std::int64_t deadline =
+      timeout >= DDS_INFINITY ? std::numeric_limits<std::int64_t>::max() : MonotonicNs() + timeout;
   for (;;) {
     if (count() >= target) return true;
-    if (dds_time() >= deadline) return false;
+    if (MonotonicNs() >= deadline) return false;
     dds_sleepfor(DDS_MSECS(1));
   }
 }

@@ -15,6 +15,11 @@ target_compile_definitions(integration_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(integration_test uavmec_learner uavmec_worker uavmec_expert)
 
+# The forbidden arrows of docs/architecture.md, on every product file's includes.
+add_test(NAME module_layers_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/module_layers_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(module_layers_test PROPERTIES LABELS "unit" TIMEOUT 60)
+
 # The learner's RunDriver through both feeds: the in-process worlds and DDS with real workers.
 uavmec_add_test(run_driver_test SOURCES run_driver_test.cc
                 LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
