@@ -2,9 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include <set>
-
 #include "config/config.h"
+#include "process/once_log.h"
 #include "rollout_worker/dds_links.h"
 #include "rollout_worker/worker.h"
 #include "transport/run_member.h"
@@ -42,9 +41,9 @@ int RunWorker(const WorkerOptions& o) {
   spdlog::info("joined learner {}: {} replicas x {} groups", std::string(info->learner_id),
                info->replicas, info->groups);
 
-  std::set<std::string> logged;
+  process::OnceLog logged;
   const LogOnceFn log_once = [&logged](const std::string& key, const std::string& message) {
-    if (logged.insert(key).second) spdlog::warn("{} (logged once)", message);
+    logged.Warn(key, message);
   };
   const sim::SimParams params = config::ToSimParams(cfg);
   const transport::RunDims dims = transport::RunDims::FromRunInfo(*info);

@@ -132,10 +132,6 @@ int Worker::Run() {
   }
 }
 
-void Worker::LogOnce(const std::string& key, const std::string& message) {
-  if (logged_.insert(key).second) spdlog::warn("{} (logged once)", message);
-}
-
 void Worker::TakeLearners() {
   learner_->TakeLearners([&](std::uint64_t incarnation, const LearnerInfo& info) {
     if (!follower_.Knows(incarnation)) follower_.Accept(incarnation, info);
@@ -178,7 +174,7 @@ bool Worker::Import(std::int64_t version, bool force) {
   try {
     actor_.ImportWeights(follower_.Weights(version));
   } catch (const std::invalid_argument& e) {
-    LogOnce("weights shape", std::string("dropped PolicyWeights: ") + e.what());
+    logged_.Warn("weights shape", std::string("dropped PolicyWeights: ") + e.what());
     follower_.Discard(version);
     return false;
   }

@@ -8,11 +8,11 @@
 
 #include <cstdint>
 #include <deque>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "config.pb.h"
+#include "process/once_log.h"
 #include "process/wait_policy.h"
 #include "rl/actor.h"
 #include "rl/rollout.h"
@@ -64,7 +64,6 @@ class Worker {
   enum class Wait { kReady, kNewLearner, kFinished };
   struct OneUavWorld;
 
-  void LogOnce(const std::string& key, const std::string& message);
   void TakeLearners();
   void TakeWeights();
   bool SwitchLearnerIfGone();
@@ -111,7 +110,7 @@ class Worker {
   std::vector<double> own_pos_;
   std::vector<float> obs_, flight_, alloc_, reward_, terms_;
   std::vector<std::int64_t> episode_ids_;
-  std::set<std::string> logged_;
+  process::OnceLog logged_;
 };
 
 }  // namespace uavmec::worker

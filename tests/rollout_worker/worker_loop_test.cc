@@ -109,24 +109,40 @@ WorkerSetup SetupFor(double stall_timeout_s) {
   return s;
 }
 
-int ExitCodeOf(Worker& worker, std::string* message) {
+struct Outcome {
+  int code = -1;
+  std::string message;  // the ExitError's, if one ended the loop
+};
+
+// Runs a worker of `cfg` over `learners` and no peers to its end.
+Outcome Play(const config::RunConfig& cfg, FakeLearners* learners, const WorkerSetup& setup) {
+  NoPeers peers;
+  Worker worker(setup, cfg, learners, &peers);
+  Outcome o;
   try {
-    return worker.Run();
+    o.code = worker.Run();
   } catch (const process::ExitError& e) {
-    *message = e.what();
-    return e.code();
+    o.code = e.code();
+    o.message = e.what();
   }
+  return o;
+}
+
+// Learners whose learner A has published version 0, as RunInfo's transient-local weights are.
+FakeLearners StartedAtVersionZero(const config::RunConfig& cfg) {
+  FakeLearners l;
+  l.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
+  return l;
 }
 
 TEST(WorkerLoop, FirstWeightsThatNeverComeStallWithTheWaitNamed) {
   const auto cfg = OneUavConfig();
   FakeLearners learners;
-  NoPeers peers;
-  Worker worker(SetupFor(0.2), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitStalled);
-  EXPECT_NE(message.find("for the first weights of learner 00000000000000aa"), std::string::npos)
-      << message;
+  const Outcome out = Play(cfg, &learners, SetupFor(0.2));
+  EXPECT_EQ(out.code, process::kExitStalled) << out.message;
+  EXPECT_NE(out.message.find("for the first weights of learner 00000000000000aa"),
+            std::string::npos)
+      << out.message;
   EXPECT_TRUE(learners.sent.empty());
   ASSERT_FALSE(learners.reports.empty()) << "a waiting worker publishes its status";
   EXPECT_EQ(learners.reports.back().waiting_for, "the first weights of learner 00000000000000aa");
@@ -136,14 +152,12 @@ TEST(WorkerLoop, FirstWeightsThatNeverComeStallWithTheWaitNamed) {
 
 TEST(WorkerLoop, TheNextVersionThatNeverComesStallsAfterTheFirstBatch) {
   const auto cfg = OneUavConfig();
-  FakeLearners learners;
-  learners.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
-  NoPeers peers;
-  Worker worker(SetupFor(0.2), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitStalled);
-  EXPECT_NE(message.find("for weights version 1 of learner 00000000000000aa"), std::string::npos)
-      << message;
+  FakeLearners learners = StartedAtVersionZero(cfg);
+  const Outcome out = Play(cfg, &learners, SetupFor(0.2));
+  EXPECT_EQ(out.code, process::kExitStalled) << out.message;
+  EXPECT_NE(out.message.find("for weights version 1 of learner 00000000000000aa"),
+            std::string::npos)
+      << out.message;
   ASSERT_EQ(learners.sent.size(), 1u);
   EXPECT_EQ(learners.sent[0].policy_version, 0);
   EXPECT_EQ(learners.sent[0].first_episode, 0);
@@ -156,8 +170,7 @@ TEST(WorkerLoop, TheNextVersionThatNeverComesStallsAfterTheFirstBatch) {
 // the learner says finished with the third.
 TEST(WorkerLoop, PlaysBatchBWithVersionBUntilTheLearnerFinishes) {
   const auto cfg = OneUavConfig();
-  FakeLearners learners;
-  learners.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
+  FakeLearners learners = StartedAtVersionZero(cfg);
   learners.on_send = [&cfg](FakeLearners& l) {
     if (l.sent.size() == 3) {
       l.finished = true;
@@ -165,10 +178,8 @@ TEST(WorkerLoop, PlaysBatchBWithVersionBUntilTheLearnerFinishes) {
     }
     l.queued_weights.emplace_back(kA, WeightsAt(cfg, static_cast<std::int64_t>(l.sent.size())));
   };
-  NoPeers peers;
-  Worker worker(SetupFor(5), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitOk) << message;
+  const Outcome out = Play(cfg, &learners, SetupFor(5));
+  EXPECT_EQ(out.code, process::kExitOk) << out.message;
   ASSERT_EQ(learners.sent.size(), 3u);
   for (int b = 0; b < 3; ++b) {
     EXPECT_EQ(learners.sent[b].policy_version, b);
@@ -180,29 +191,30 @@ TEST(WorkerLoop, PlaysBatchBWithVersionBUntilTheLearnerFinishes) {
   EXPECT_EQ(learners.reports.back().version, 2);
 }
 
-// Learner A goes after the first batch; learner B, resumed from a checkpoint at version 5,
-// announces itself with its weights. The worker follows B and plays the batch B needs next
-// (batch 5 with version 5), not the batch after its last one.
+// Learner A goes after batch 2; learner B, resumed from a checkpoint at version 1 (older than
+// the worker's last batch), announces itself with its weights. The worker follows B and plays the
+// batch B needs next (batch 1 with version 1), not the batch after its own last one.
 TEST(WorkerLoop, ALearnerThatChangesIncarnationIsFollowedAtItsOwnVersion) {
   const auto cfg = OneUavConfig();
-  FakeLearners learners;
-  learners.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
+  FakeLearners learners = StartedAtVersionZero(cfg);
   learners.on_send = [&cfg](FakeLearners& l) {
-    if (l.sent.size() == 1) {
+    if (l.sent.size() < 3) {
+      l.queued_weights.emplace_back(kA, WeightsAt(cfg, static_cast<std::int64_t>(l.sent.size())));
+    } else if (l.sent.size() == 3) {
       l.alive = {kB};
-      l.queued_learners.emplace_back(kB, LearnerInfo{"learner@b:2", 5});
-      l.queued_weights.emplace_back(kB, WeightsAt(cfg, 5));
+      l.queued_learners.emplace_back(kB, LearnerInfo{"learner@b:2", 1});
+      l.queued_weights.emplace_back(kB, WeightsAt(cfg, 1));
     } else {
       l.finished = true;
     }
   };
-  NoPeers peers;
-  Worker worker(SetupFor(5), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitOk) << message;
-  ASSERT_EQ(learners.sent.size(), 2u);
-  EXPECT_EQ(learners.sent[1].policy_version, 5);
-  EXPECT_EQ(learners.sent[1].first_episode, 5 * 128);
+  const Outcome out = Play(cfg, &learners, SetupFor(5));
+  EXPECT_EQ(out.code, process::kExitOk) << out.message;
+  ASSERT_EQ(learners.sent.size(), 4u);
+  EXPECT_EQ(learners.sent[2].policy_version, 2);
+  EXPECT_EQ(learners.sent[3].policy_version, 1);
+  EXPECT_EQ(learners.sent[3].first_episode, 1 * 128) << "batch 1 again, for the new learner";
+  EXPECT_EQ(learners.sent[3].fragment_seq, 3u) << "the sender's sequence goes on";
   EXPECT_EQ(learners.followed, kB);
   EXPECT_EQ(learners.reports.back().incarnation, kB);
 }
@@ -220,12 +232,10 @@ TEST(WorkerLoop, AnotherLearnerDoesNotTakeOverWhileTheFollowedOneIsAlive) {
       l.queued_weights.emplace_back(kB, WeightsAt(cfg, 5));
     }
   };
-  NoPeers peers;
-  Worker worker(SetupFor(0.2), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitStalled);
-  EXPECT_NE(message.find("weights version 1 of learner 00000000000000aa"), std::string::npos)
-      << message;
+  const Outcome out = Play(cfg, &learners, SetupFor(0.2));
+  EXPECT_EQ(out.code, process::kExitStalled) << out.message;
+  EXPECT_NE(out.message.find("weights version 1 of learner 00000000000000aa"), std::string::npos)
+      << out.message;
   EXPECT_EQ(learners.sent.size(), 1u);
   EXPECT_EQ(learners.followed, kA);
 }
@@ -234,8 +244,7 @@ TEST(WorkerLoop, AnotherLearnerDoesNotTakeOverWhileTheFollowedOneIsAlive) {
 // (same fragment, same data), once resend_after_s has passed; then version 1 comes.
 TEST(WorkerLoop, ABatchTheLearnerMissesIsSentAgainUnchanged) {
   const auto cfg = OneUavConfig();
-  FakeLearners learners;
-  learners.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
+  FakeLearners learners = StartedAtVersionZero(cfg);
   learners.on_send = [&cfg](FakeLearners& l) {
     if (l.sent.size() == 1) {
       l.waiting_batch = 0;
@@ -248,10 +257,8 @@ TEST(WorkerLoop, ABatchTheLearnerMissesIsSentAgainUnchanged) {
       l.finished = true;
     }
   };
-  NoPeers peers;
-  Worker worker(SetupFor(5), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitOk) << message;
+  const Outcome out = Play(cfg, &learners, SetupFor(5));
+  EXPECT_EQ(out.code, process::kExitOk) << out.message;
   ASSERT_EQ(learners.sent.size(), 3u);
   EXPECT_EQ(learners.sent[1].fragment_seq, 0u);
   EXPECT_EQ(learners.sent[1].first_episode, learners.sent[0].first_episode);
@@ -264,30 +271,24 @@ TEST(WorkerLoop, ABatchTheLearnerMissesIsSentAgainUnchanged) {
 // Not missing (another sender is): nothing is sent again, however long the wait.
 TEST(WorkerLoop, ABatchOfAnotherSenderIsNotSentAgain) {
   const auto cfg = OneUavConfig();
-  FakeLearners learners;
-  learners.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
+  FakeLearners learners = StartedAtVersionZero(cfg);
   learners.on_send = [](FakeLearners& l) { l.waiting_batch = 0; };
-  NoPeers peers;
-  Worker worker(SetupFor(0.3), cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitStalled);
+  const Outcome out = Play(cfg, &learners, SetupFor(0.3));
+  EXPECT_EQ(out.code, process::kExitStalled) << out.message;
   EXPECT_EQ(learners.sent.size(), 1u);
 }
 
 // --max-batches ends the worker after that many batches even while the learner goes on.
 TEST(WorkerLoop, MaxBatchesEndsTheWorker) {
   const auto cfg = OneUavConfig();
-  FakeLearners learners;
-  learners.queued_weights.emplace_back(kA, WeightsAt(cfg, 0));
+  FakeLearners learners = StartedAtVersionZero(cfg);
   learners.on_send = [&cfg](FakeLearners& l) {
     l.queued_weights.emplace_back(kA, WeightsAt(cfg, static_cast<std::int64_t>(l.sent.size())));
   };
-  NoPeers peers;
   WorkerSetup setup = SetupFor(5);
   setup.max_batches = 2;
-  Worker worker(setup, cfg, &learners, &peers);
-  std::string message;
-  EXPECT_EQ(ExitCodeOf(worker, &message), process::kExitOk) << message;
+  const Outcome out = Play(cfg, &learners, setup);
+  EXPECT_EQ(out.code, process::kExitOk) << out.message;
   EXPECT_EQ(learners.sent.size(), 2u);
 }
 
