@@ -42,6 +42,7 @@ uavmec_add_test(config_test SOURCES config/config_test.cc LIBS uavmec_config)
 target_compile_definitions(config_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 uavmec_add_test(eval_test SOURCES eval/eval_test.cc eval/compare_test.cc
                 LIBS uavmec_evaluation nlohmann_json::nlohmann_json)
+uavmec_add_test(tools_test SOURCES tools/compare_steps_test.cc LIBS uavmec_compare_lib)
 
 if(UAVMEC_BUILD_BENCHMARKS)
   add_executable(uavmec_bench_sim bench/sim_bench.cc)
