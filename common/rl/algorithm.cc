@@ -99,10 +99,38 @@ config::Run::Algorithm ParseAlgorithm(const std::string& name) {
   throw std::invalid_argument("unknown algorithm '" + name + "' (expected one of " + known + ")");
 }
 
+namespace {
+
+template <typename A>
+struct Class {
+  using type = A;
+};
+
+// The one map from run.algorithm to the class that implements it: `visit` gets a Class<A>.
+// MakeAlgorithm builds an A and ActorKindOf reads A's declared actor kind without building one,
+// so the actor the workers are told to build is the one the learner's class trains. No default
+// case, so that -Wswitch names a new enum value left without a class.
+template <typename Visit>
+auto WithAlgorithmClass(config::Run::Algorithm algorithm, const Visit& visit) {
+  switch (algorithm) {
+    case config::Run::DPPOIL:
+      return visit(Class<Dppoil>{});
+    case config::Run::PPO:
+      return visit(Class<Ppo>{});
+    case config::Run::MAPPO:
+      return visit(Class<Mappo>{});
+    case config::Run::DDPG:
+      return visit(Class<Ddpg>{});
+    case config::Run::MADDPG:
+      return visit(Class<Maddpg>{});
+  }
+  throw std::invalid_argument("run.algorithm: no implementation for " + AlgorithmName(algorithm));
+}
+
+}  // namespace
+
 ActorKind ActorKindOf(config::Run::Algorithm algorithm) {
-  return algorithm == config::Run::DDPG || algorithm == config::Run::MADDPG
-             ? ActorKind::kDeterministic
-             : ActorKind::kStochastic;
+  return WithAlgorithmClass(algorithm, [](auto c) { return decltype(c)::type::kActorKind; });
 }
 
 Exploration ExplorationAt(const config::RunConfig& config, std::int64_t version) {
@@ -123,20 +151,9 @@ Exploration ExplorationAt(const config::RunConfig& config, std::int64_t version)
 
 std::unique_ptr<Algorithm> MakeAlgorithm(const config::RunConfig& config,
                                          const AgentLayout& layout) {
-  switch (config.run().algorithm()) {
-    case config::Run::DPPOIL:
-      return std::make_unique<Dppoil>(config, layout);
-    case config::Run::PPO:
-      return std::make_unique<Ppo>(config, layout);
-    case config::Run::MAPPO:
-      return std::make_unique<Mappo>(config, layout);
-    case config::Run::DDPG:
-      return std::make_unique<Ddpg>(config, layout);
-    case config::Run::MADDPG:
-      return std::make_unique<Maddpg>(config, layout);
-  }
-  throw std::invalid_argument("run.algorithm: no implementation for " +
-                              AlgorithmName(config.run().algorithm()));
+  return WithAlgorithmClass(config.run().algorithm(), [&](auto c) -> std::unique_ptr<Algorithm> {
+    return std::make_unique<typename decltype(c)::type>(config, layout);
+  });
 }
 
 }  // namespace uavmec::rl

@@ -92,6 +92,9 @@ class Algorithm {
  public:
   virtual ~Algorithm() = default;
 
+  // The actor it trains, which its workers must build to play its weights. Each implementation
+  // declares it as a constant kActorKind too, so that ActorKindOf knows it without building one.
+  virtual ActorKind actor_kind() const = 0;
   // How many versions older than its agent a trajectory may be and still be learned from.
   virtual std::int64_t max_policy_lag() const = 0;
   // True when an update needs the trajectories of every UAV of the same worlds (a centralised
@@ -131,7 +134,8 @@ config::Run::Algorithm ParseAlgorithm(const std::string& name);
 // Every known name, for help texts.
 std::vector<std::string> AlgorithmNames();
 
-// The actor the run's algorithm trains and its workers play.
+// The actor the run's algorithm trains and its workers play: its class's kActorKind. Throws
+// std::invalid_argument, as MakeAlgorithm does, for a value no class implements.
 ActorKind ActorKindOf(config::Run::Algorithm algorithm);
 
 // How a deterministic actor explores on a batch played with weights `version`: uniform random

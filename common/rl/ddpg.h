@@ -31,8 +31,11 @@ int GradientSteps(const config::Ddpg& ddpg, std::int64_t transitions);
 
 class Ddpg : public Algorithm {
  public:
+  static constexpr ActorKind kActorKind = ActorKind::kDeterministic;
+
   Ddpg(const config::RunConfig& config, const AgentLayout& layout);
 
+  ActorKind actor_kind() const override { return kActorKind; }
   std::int64_t max_policy_lag() const override;
   std::vector<UpdateStats> Update(const Round& round, const ParallelFor& parallel) override;
   ActorWeights Weights(int agent, int uav, std::int64_t version) const override;

@@ -20,8 +20,12 @@ namespace uavmec::rl {
 
 class Dppoil : public Ppo {
  public:
+  // PPO's actor: the discriminator only shapes the rewards it learns from.
+  static constexpr ActorKind kActorKind = ActorKind::kStochastic;
+
   Dppoil(const config::RunConfig& config, const AgentLayout& layout);
 
+  ActorKind actor_kind() const override { return kActorKind; }
   bool needs_expert() const override { return true; }
   bool expert_ready() const override;
   int AddExpertSamples(int agent, const ExpertSamples& samples) override;

@@ -26,8 +26,12 @@ namespace uavmec::rl {
 
 class Maddpg : public Algorithm {
  public:
+  // DDPG's actors; only the critics are centralised.
+  static constexpr ActorKind kActorKind = ActorKind::kDeterministic;
+
   Maddpg(const config::RunConfig& config, const AgentLayout& layout);
 
+  ActorKind actor_kind() const override { return kActorKind; }
   std::int64_t max_policy_lag() const override;
   bool joins_worlds() const override { return true; }
   std::vector<UpdateStats> Update(const Round& round, const ParallelFor& parallel) override;

@@ -29,8 +29,12 @@ namespace uavmec::rl {
 
 class Mappo : public Algorithm {
  public:
+  // PPO's actors; only the critic is centralised.
+  static constexpr ActorKind kActorKind = ActorKind::kStochastic;
+
   Mappo(const config::RunConfig& config, const AgentLayout& layout);
 
+  ActorKind actor_kind() const override { return kActorKind; }
   std::int64_t max_policy_lag() const override { return config_.ppo().max_policy_lag(); }
   bool joins_worlds() const override { return true; }
   std::vector<UpdateStats> Update(const Round& round, const ParallelFor& parallel) override;

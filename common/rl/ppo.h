@@ -122,8 +122,11 @@ class PpoAgent {
 // PPO: one PpoAgent per agent, updated independently (in parallel) on its own batch.
 class Ppo : public Algorithm {
  public:
+  static constexpr ActorKind kActorKind = ActorKind::kStochastic;
+
   Ppo(const config::RunConfig& config, const AgentLayout& layout);
 
+  ActorKind actor_kind() const override { return kActorKind; }
   std::int64_t max_policy_lag() const override { return config_.ppo().max_policy_lag(); }
   std::vector<UpdateStats> Update(const Round& round, const ParallelFor& parallel) override;
   ActorWeights Weights(int agent, int uav, std::int64_t version) const override;
