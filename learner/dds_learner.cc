@@ -245,7 +245,7 @@ class DdsFeed : public LearnerFeed {
     info->groups = cfg_.run().groups();
     info->sync_mode = cfg_.run().sync();
     info->sync_lag = static_cast<std::uint32_t>(cfg_.run().sync_lag());
-    info->actor_kind = static_cast<std::uint32_t>(rl::ActorKindOf(cfg_.run().algorithm()));
+    info->actor_kind = static_cast<std::uint32_t>(core_->algorithm().actor_kind());
     const rl::ActorWeights w = core_->Weights(0);
     info->flight_params = static_cast<std::uint32_t>(w.flight.size());
     info->alloc_params = static_cast<std::uint32_t>(w.alloc.size());

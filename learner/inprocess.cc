@@ -50,7 +50,7 @@ class InProcessFeed : public LearnerFeed {
   void Begin(rl::LearnerCore& core) override {
     for (int u = 0; u < params_.num_uavs; ++u) {
       actors_.emplace_back(params_.ObsDim(), params_.AllocDim(), cfg_.network().hidden(),
-                           cfg_.network().layers(), rl::ActorKindOf(cfg_.run().algorithm()));
+                           cfg_.network().layers(), core.algorithm().actor_kind());
       actors_.back().ImportWeights(core.Weights(u));
       actor_versions_[u] = core.version(u);
       recorders_.emplace_back(u, replicas_, params_.slots, params_.ObsDim(), params_.AllocDim());
