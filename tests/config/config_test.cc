@@ -576,9 +576,9 @@ TEST(ConfigComparison, TheFirstDifferingFieldIsNamedWithBothValues) {
   EXPECT_EQ(ConfigDifference(base, base), "");
   RunConfig weights = base;
   weights.mutable_network()->set_hidden(32);
-  EXPECT_EQ(ConfigDifference(weights, base), "network.hidden is 32 here, " +
-                                                 std::to_string(base.network().hidden()) +
-                                                 " at the learner");
+  EXPECT_EQ(
+      ConfigDifference(weights, base),
+      "network.hidden is 32 here, " + std::to_string(base.network().hidden()) + " at the learner");
 }
 
 TEST(ConfigComparison, RolloutMismatchIsEmptyForTheLearnersHashAndNamesTheFieldOtherwise) {

@@ -37,12 +37,15 @@ std::unique_ptr<Process> Expert(Integration& t, const std::string& cfg, const st
   return std::make_unique<Process>(argv, t.dir() + "/expert" + tag + ".log");
 }
 
-// kill -9 of the learner at random moments, three times in one run, each followed by a resume
-// with only the learner restarted: the workers follow the new incarnation and play the batch it
-// needs, the DPPOIL expert buffer comes back with the checkpoint (the expert generator exited
-// long before), and a temp file left by a killed checkpoint write is removed.
+// kill -9 of the learner at random moments, three times in one run of 1,000 versions, each followed
+// by a resume with only the learner restarted: the workers follow the new incarnation and play the
+// batch it needs, the DPPOIL expert buffer comes back with the checkpoint (the expert generator
+// exited long before), and a temp file left by a killed checkpoint write is removed.
 TEST_F(Integration, LearnerKilledAtRandomMomentsResumesAndFinishes) {
-  const std::string cfg = Config("episodes: 400");  // 100 versions of 4 episodes
+  // 1,000 versions of 4 episodes. A resumed learner whose workers have switched runs ~200
+  // versions a second here, so a shorter run (it was 100 versions) could end inside one kill
+  // round's random sleep, leaving the next round nothing to kill.
+  const std::string cfg = Config("episodes: 4000");
   const std::string out = dir() + "/run";
   auto learner = Learner(cfg, "dppoil");
   auto expert = Expert(*this, cfg, "");
@@ -82,7 +85,7 @@ TEST_F(Integration, LearnerKilledAtRandomMomentsResumesAndFinishes) {
   for (auto& w : workers) ExpectExit(*w, 0, 30s, "worker");
   const auto s = Summary();
   EXPECT_TRUE(s["finished"].get<bool>()) << s.dump();
-  EXPECT_EQ(s["version"], 100) << s.dump();
+  EXPECT_EQ(s["version"], 1000) << s.dump();
   EXPECT_EQ(s["resumed_version"], resumed_at.back()) << s.dump();
   // The resumed learners never waited for an expert: the buffer was in the checkpoint.
   EXPECT_FALSE(Contains(learner->Log(), "the expert buffer")) << learner->Log();
@@ -229,7 +232,9 @@ std::unique_ptr<uavmec_RunInfo> ReadRunInfo(const transport::RunSession& session
 // None of it is trained on or played: the run ends with the weights of the clean run of the seed
 // (the in-process driver's, which the clean DDS run equals), and the learner counts impostors.
 TEST_F(Integration, StrangerInThePartitionCannotSteerASyncRun) {
-  const std::string cfg_path = Config("episodes: 80 seed: 11");
+  // 200 versions: a shorter run (it was 20) could finish, on a loaded machine, before the
+  // stranger's first weights had matched any worker, and prove nothing about them.
+  const std::string cfg_path = Config("episodes: 800 seed: 11");
   const config::RunConfig cfg = config::LoadConfigFile(cfg_path);
   const sim::SimParams p = config::ToSimParams(cfg);
   auto learner = Learner(cfg_path, "ppo");
