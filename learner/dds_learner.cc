@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 #include <set>
+#include <vector>
 
 #include "base/clock.h"
 #include "config/config.h"
@@ -20,6 +21,7 @@
 #include "transport/endpoint.h"
 #include "transport/entity.h"
 #include "transport/ownership.h"
+#include "transport/qos.h"
 #include "transport/run_member.h"
 #include "transport/validate.h"
 
@@ -63,12 +65,21 @@ class DdsFeed : public LearnerFeed {
         session_(cfg_.run().name(), o.domain),
         other_status_reader_(session_.subscriber()),
         run_info_writer_(session_.publisher()),
-        weights_writer_(session_.publisher()),
         status_writer_(session_.publisher()),
         trajectory_reader_(session_.subscriber()),
         expert_reader_(session_.subscriber()),
         process_id_(transport::ProcessId("learner")),
-        incarnation_(NewIncarnation()) {}
+        incarnation_(NewIncarnation()) {
+    // One publisher per UAV in that UAV's partition: a worker's weights reader (in its own UAV's
+    // partition) is matched by its UAV's writer alone, so no other UAV's weights reach it.
+    weights_publishers_.reserve(params_.num_uavs);
+    weights_writers_.reserve(params_.num_uavs);
+    for (int u = 0; u < params_.num_uavs; ++u) {
+      weights_publishers_.emplace_back(session_.participant(),
+                                       transport::UavPartition(cfg_.run().name(), u));
+      weights_writers_.emplace_back(weights_publishers_.back());
+    }
+  }
 
   void Start(rl::LearnerCore& core, std::int64_t resumed_version) override {
     core_ = &core;
@@ -267,7 +278,7 @@ class DdsFeed : public LearnerFeed {
     transport::WeightsScratch keep;
     transport::BindWeights(w, &keep, &sample);
     sample.incarnation = incarnation_;
-    weights_writer_.Write(sample);
+    weights_writers_[uav].Write(sample);
   }
 
   void PublishStatus(bool finished) {
@@ -400,7 +411,8 @@ class DdsFeed : public LearnerFeed {
   // told apart by incarnation).
   transport::Reader<uavmec_LearnerStatus> other_status_reader_;
   transport::Writer<uavmec_RunInfo> run_info_writer_;
-  transport::Writer<uavmec_PolicyWeights> weights_writer_;
+  std::vector<transport::Publisher> weights_publishers_;  // by uav, in UavPartition
+  std::vector<transport::Writer<uavmec_PolicyWeights>> weights_writers_;
   transport::Writer<uavmec_LearnerStatus> status_writer_;
   transport::Reader<uavmec_Trajectory> trajectory_reader_;
   transport::Reader<uavmec_ExpertSamples> expert_reader_;

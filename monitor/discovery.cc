@@ -179,8 +179,11 @@ std::vector<ParticipantInfo> OfRun(const std::vector<ParticipantInfo>& participa
     ParticipantInfo kept = p;
     kept.endpoints.clear();
     for (const auto& e : p.endpoints) {
-      if (std::find(e.partitions.begin(), e.partitions.end(), run) != e.partitions.end())
-        kept.endpoints.push_back(e);
+      // The run's partition, or one of its stream partitions ("<run>/g0", "<run>/u3").
+      const bool in_run = std::any_of(
+          e.partitions.begin(), e.partitions.end(),
+          [&run](const std::string& part) { return part == run || part.rfind(run + "/", 0) == 0; });
+      if (in_run) kept.endpoints.push_back(e);
     }
     if (!kept.endpoints.empty()) out.push_back(std::move(kept));
   }

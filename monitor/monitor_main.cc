@@ -42,7 +42,8 @@ struct Options {
 std::unique_ptr<transport::Subscriber> SubscriberFor(const transport::Participant& p,
                                                      const std::string& run) {
   if (run.empty()) return std::make_unique<transport::Subscriber>(p, transport::AllRuns{});
-  return std::make_unique<transport::Subscriber>(p, run);
+  // The run's own partition and its stream partitions (a world's UavState, a UAV's weights).
+  return std::make_unique<transport::Subscriber>(p, transport::RunAndStreams{run});
 }
 
 int List(const Options& o) {

@@ -18,15 +18,18 @@ constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
 
 }  // namespace
 
-DdsStateLink::DdsStateLink(const transport::RunSession& session, const sim::SimParams& params,
-                           const transport::RunDims& dims, int group, int uav, LogOnceFn log_once)
+DdsStateLink::DdsStateLink(const transport::RunSession& session, const std::string& run,
+                           const sim::SimParams& params, const transport::RunDims& dims, int group,
+                           int uav, LogOnceFn log_once)
     : params_(params),
       dims_(dims),
       group_(group),
       uav_(uav),
       log_once_(std::move(log_once)),
-      reader_(session.subscriber()),
-      writer_(session.publisher()) {}
+      publisher_(session.participant(), transport::GroupPartition(run, group)),
+      subscriber_(session.participant(), transport::GroupPartition(run, group)),
+      reader_(subscriber_),
+      writer_(publisher_) {}
 
 void DdsStateLink::Send(std::uint32_t episode, std::uint32_t slot,
                         const std::vector<double>& positions) {
@@ -37,6 +40,9 @@ void DdsStateLink::Send(std::uint32_t episode, std::uint32_t slot,
 
 void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state) {
   reader_.Take([&](const uavmec_UavState& s, const dds_sample_info_t& info) {
+    ++taken_;
+    // The partition keeps other worlds out; a sample that claims another group anyway is a
+    // stranger's, and this worker's own is not a peer's.
     if (s.group != static_cast<std::uint32_t>(group_) || s.uav == static_cast<std::uint32_t>(uav_))
       return;
     const sim::Bounds b =
@@ -81,7 +87,8 @@ DdsLearnerLink::DdsLearnerLink(const transport::RunSession& session, const confi
       log_once_(std::move(log_once)),
       process_id_(transport::ProcessId("worker")),
       run_info_reader_(session.subscriber()),
-      weights_reader_(session.subscriber()),
+      weights_subscriber_(session.participant(), transport::UavPartition(run, uav)),
+      weights_reader_(weights_subscriber_),
       trajectory_writer_(session.publisher()),
       status_writer_(session.publisher()),
       watch_(session) {}
@@ -125,7 +132,8 @@ void DdsLearnerLink::TakeWeights(
     std::uint64_t followed,
     const std::function<void(std::uint64_t, rl::ActorWeights)>& on_weights) {
   weights_reader_.Take([&](const uavmec_PolicyWeights& w, const dds_sample_info_t& info) {
-    if (w.uav != static_cast<std::uint32_t>(uav_)) return;
+    ++weights_taken_;
+    if (w.uav != static_cast<std::uint32_t>(uav_)) return;  // a stranger's, in this partition
     const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
     if (!check.ok()) {
       log_once_(std::string("weights ") + transport::RejectCauseName(check.cause()),

@@ -27,8 +27,11 @@ using LogOnceFn = std::function<void(const std::string& key, const std::string& 
 // writer while that writer is alive.
 class DdsStateLink : public StateLink {
  public:
-  DdsStateLink(const transport::RunSession& session, const sim::SimParams& params,
-               const transport::RunDims& dims, int group, int uav, LogOnceFn log_once);
+  // The link's endpoints live in the world's own partition (transport::GroupPartition), so the
+  // states of other worlds never reach this process.
+  DdsStateLink(const transport::RunSession& session, const std::string& run,
+               const sim::SimParams& params, const transport::RunDims& dims, int group, int uav,
+               LogOnceFn log_once);
   void Send(std::uint32_t episode, std::uint32_t slot,
             const std::vector<double>& positions) override;
   void Receive(const std::function<void(const PeerState&)>& on_state) override;
@@ -36,15 +39,20 @@ class DdsStateLink : public StateLink {
   // Waits until `peers` other workers match in both directions (a reader drops what a writer
   // sends before the reader has matched it, even when the writer already sees the reader).
   void WaitForPeers(std::uint32_t peers) override;
+  // Samples the reader gave this process, before any check: what the network delivered here.
+  std::int64_t samples_taken() const { return taken_; }
 
  private:
   const sim::SimParams params_;
   const transport::RunDims dims_;
   const int group_, uav_;
   LogOnceFn log_once_;
+  transport::Publisher publisher_;    // in GroupPartition
+  transport::Subscriber subscriber_;  // in GroupPartition
   transport::Reader<uavmec_UavState> reader_;
   transport::WriterOwnership<std::uint32_t> owner_;  // by peer uav
   transport::Writer<uavmec_UavState> writer_;
+  std::int64_t taken_ = 0;
 };
 
 // RunInfo, PolicyWeights and LearnerStatus in; Trajectory and WorkerStatus out.
@@ -72,6 +80,8 @@ class DdsLearnerLink : public LearnerLink {
   void WaitForLearnerReader() override;
   bool TrySend(const rl::Trajectory& trajectory) override;
   void PublishStatus(const WorkerReport& report) override;
+  // Weights samples the reader gave this process, before any check (its UAV's partition only).
+  std::int64_t weights_taken() const { return weights_taken_; }
 
   // The learner of a RunInfo as the follower keeps it.
   static LearnerInfo LearnerOf(const uavmec_RunInfo& info);
@@ -84,12 +94,14 @@ class DdsLearnerLink : public LearnerLink {
   LogOnceFn log_once_;
   const std::string process_id_;
   transport::Reader<uavmec_RunInfo> run_info_reader_;
+  transport::Subscriber weights_subscriber_;  // in this UAV's UavPartition
   transport::Reader<uavmec_PolicyWeights> weights_reader_;
   transport::WriterOwnership<std::uint64_t> weights_owner_;  // by learner incarnation
   transport::Writer<uavmec_Trajectory> trajectory_writer_;
   transport::Writer<uavmec_WorkerStatus> status_writer_;
   transport::LearnerWatch watch_;
   std::set<std::uint64_t> announced_;  // incarnations handed to the worker
+  std::int64_t weights_taken_ = 0;
 };
 
 }  // namespace uavmec::worker

@@ -48,7 +48,7 @@ int RunWorker(const WorkerOptions& o) {
   const sim::SimParams params = config::ToSimParams(cfg);
   const transport::RunDims dims = transport::RunDims::FromRunInfo(*info);
   DdsLearnerLink learner(session, cfg, dims, o.join.run, o.group, o.uav, log_once);
-  DdsStateLink peers(session, params, dims, o.group, o.uav, log_once);
+  DdsStateLink peers(session, o.join.run, params, dims, o.group, o.uav, log_once);
 
   WorkerSetup setup;
   setup.uav = o.uav;

@@ -58,6 +58,11 @@ uavmec_add_test(rollout_worker_test SOURCES rollout_worker/position_exchange_tes
                                            rollout_worker/worker_loop_test.cc
                 LIBS uavmec_worker_loop)
 
+# The worker's DDS links over loopback: who receives what, counted at the reader.
+uavmec_add_test(rollout_worker_dds_test SOURCES rollout_worker/dds_links_test.cc
+                LIBS uavmec_worker_lib LABELS "dds")
+target_compile_definitions(rollout_worker_dds_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 foreach(part nn rl transport integration)
   add_subdirectory(${part})
 endforeach()

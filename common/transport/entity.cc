@@ -113,6 +113,17 @@ Subscriber::Subscriber(const Participant& participant, std::string_view partitio
                          "dds_create_subscriber"));
 }
 
+Subscriber::Subscriber(const Participant& participant, const RunAndStreams& run)
+    : partition_(run.run) {
+  PartitionQos(run.run);  // throws for a name that is not a run's
+  Qos qos;
+  const std::string streams = run.run + "/*";
+  const char* names[] = {run.run.c_str(), streams.c_str()};
+  dds_qset_partition(qos.get(), 2, names);
+  entity_ = Entity(Check(dds_create_subscriber(participant.handle(), qos.get(), nullptr),
+                         "dds_create_subscriber(run and streams)"));
+}
+
 Subscriber::Subscriber(const Participant& participant, AllRuns) : partition_("*") {
   Qos qos;
   dds_qset_partition1(qos.get(), "*");

@@ -63,6 +63,11 @@ class Publisher {
 
 // Tag for a subscriber in every run's partition.
 struct AllRuns {};
+// A subscriber in one run's partition and all its stream partitions (qos.h, GroupPartition and
+// UavPartition): what a monitor of one run reads.
+struct RunAndStreams {
+  std::string run;
+};
 
 // A subscriber whose readers live in the one partition `partition` (the run name).
 class Subscriber {
@@ -72,6 +77,8 @@ class Subscriber {
   // Readers in every partition (the DDS wildcard "*"), for monitors: only a reader may match
   // across runs, so no process of a run ever gets a sample from another through this.
   Subscriber(const Participant& participant, AllRuns);
+  // Readers in `run.run` and "<run>/*", for a monitor of one run.
+  Subscriber(const Participant& participant, const RunAndStreams& run);
   dds_entity_t handle() const { return entity_.handle(); }
   const std::string& partition() const { return partition_; }
 

@@ -134,8 +134,31 @@ bool IsValidPartitionName(std::string_view name) {
   return true;
 }
 
+std::string GroupPartition(std::string_view run, int group) {
+  return std::string(run) + "/g" + std::to_string(group);
+}
+
+std::string UavPartition(std::string_view run, int uav) {
+  return std::string(run) + "/u" + std::to_string(uav);
+}
+
+bool IsStreamPartitionName(std::string_view name) {
+  const size_t slash = name.rfind('/');
+  if (slash == std::string_view::npos || !IsValidPartitionName(name.substr(0, slash))) {
+    return false;
+  }
+  const std::string_view stream = name.substr(slash + 1);
+  if (stream.size() < 2 || stream.size() > 6 || (stream[0] != 'g' && stream[0] != 'u')) {
+    return false;
+  }
+  for (char c : stream.substr(1)) {
+    if (c < '0' || c > '9') return false;
+  }
+  return true;
+}
+
 Qos PartitionQos(std::string_view name) {
-  if (!IsValidPartitionName(name)) {
+  if (!IsValidPartitionName(name) && !IsStreamPartitionName(name)) {
     throw std::invalid_argument("invalid run (partition) name '" + std::string(name) +
                                 "': use 1-64 letters, digits, '_', '-' or '.'");
   }

@@ -93,12 +93,22 @@ Qos RunInfoReaderQos();
 Qos StatusWriterQos();
 Qos StatusReaderQos();
 
-// A publisher or subscriber QoS placing its endpoints in the one partition `name`. Throws
-// std::invalid_argument unless IsValidPartitionName(name).
+// A publisher or subscriber QoS placing its endpoints in the one partition `name`: a run's
+// partition or one of its stream partitions. Throws std::invalid_argument unless
+// IsValidPartitionName(name) or IsStreamPartitionName(name).
 Qos PartitionQos(std::string_view name);
 
 // True for a non-empty name of at most 64 letters, digits, '_', '-' and '.': no DDS partition
 // wildcard characters ('*', '?', '[', ']', '\\'), so a run name never matches another run's.
 bool IsValidPartitionName(std::string_view name);
+
+// The partitions that keep a stream to those who use it (docs/architecture.md, "Who receives
+// what"): a world's UavState in "<run>/g<group>", one UAV's PolicyWeights in "<run>/u<uav>". A
+// run name has no '/', so no run's partition is another's stream partition, and "<run>/*" (the
+// monitor's, the security grants') matches exactly this run's streams.
+std::string GroupPartition(std::string_view run, int group);
+std::string UavPartition(std::string_view run, int uav);
+// True for "<valid run name>/g<digits>" or "<valid run name>/u<digits>".
+bool IsStreamPartitionName(std::string_view name);
 
 }  // namespace uavmec::transport

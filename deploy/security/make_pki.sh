@@ -107,6 +107,8 @@ topics_xml() {  # topics_xml TOPIC...: <topic> lines
   for t in "$@"; do printf '              <topic>%s</topic>\n' "$t"; done
 }
 
+# The document travels in clear in the authentication handshake (as the specification has it), so
+# its comment names no topic: the capture test counts topic names outside <topic> elements.
 write_permissions() {  # write_permissions DIR NAME ROLE
   local dir=$1 name=$2 role=$3 id=$1/identities/$2
   local now until
@@ -117,7 +119,8 @@ write_permissions() {  # write_permissions DIR NAME ROLE
     cat << EOF
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- uavmec permissions of identity '$name' (role $role), made by deploy/security/make_pki.sh.
-     Only the listed topics, in partitions matching '$partitions', on domains $dmin-$dmax;
+     Only the listed topics, in partitions matching '$partitions' and the stream partitions under
+     them ('$partitions/*': one per world, one per UAV), on domains $dmin-$dmax;
      everything else is denied. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
@@ -137,7 +140,7 @@ EOF
           <topics>
 $(topics_xml $(role_publish "$role"))
           </topics>
-          <partitions><partition>$partitions</partition></partitions>
+          <partitions><partition>$partitions</partition><partition>$partitions/*</partition></partitions>
         </publish>
 EOF
     fi
@@ -146,7 +149,7 @@ EOF
           <topics>
 $(topics_xml $(role_subscribe "$role"))
           </topics>
-          <partitions><partition>$partitions</partition></partitions>
+          <partitions><partition>$partitions</partition><partition>$partitions/*</partition></partitions>
         </subscribe>
       </allow_rule>
       <default>DENY</default>

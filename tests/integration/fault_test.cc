@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -245,8 +246,16 @@ TEST_F(Integration, StrangerInThePartitionCannotSteerASyncRun) {
   const auto info = ReadRunInfo(stranger);
   ASSERT_NE(info, nullptr);
   transport::Writer<uavmec_Trajectory> trajectories(stranger.publisher());
-  transport::Writer<uavmec_PolicyWeights> weights(stranger.publisher());
-  transport::Writer<uavmec_UavState> states(stranger.publisher());
+  // A stranger who knows the protocol writes where the workers read: each UAV's weights in its
+  // UAV's partition, the states in group 0's.
+  std::deque<transport::Publisher> uav_publishers;
+  std::vector<transport::Writer<uavmec_PolicyWeights>> weights;
+  for (int u = 0; u < p.num_uavs; ++u) {
+    uav_publishers.emplace_back(stranger.participant(), transport::UavPartition(run_, u));
+    weights.emplace_back(uav_publishers.back());
+  }
+  const transport::Publisher group0(stranger.participant(), transport::GroupPartition(run_, 0));
+  transport::Writer<uavmec_UavState> states(group0);
   // A trajectory that passes every content check (finite, simplex allocations, 0/1 done flags).
   rl::Trajectory fake;
   static_cast<rl::StepDims&>(fake) = {p.ObsDim(), rl::kFlightDim, p.AllocDim()};
@@ -291,7 +300,7 @@ TEST_F(Integration, StrangerInThePartitionCannotSteerASyncRun) {
                                 uavmec_kMaxActorParams, "a");
         transport::BindSequence(&w.obs_mean, mean, uavmec_kMaxObsDim, "m");
         transport::BindSequence(&w.obs_var, var, uavmec_kMaxObsDim, "v");
-        weights.Write(w);
+        weights[u].Write(w);
       }
       std::vector<double> far(8, 1e6);
       uavmec_UavState st;

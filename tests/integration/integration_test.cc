@@ -475,7 +475,9 @@ TEST_F(Integration, MalformedTrajectoriesAreDroppedAndCounted) {
   auto learner = Learner(cfg_path, "ppo");
 
   transport::RunSession session(run_, domain_);
-  transport::Reader<uavmec_PolicyWeights> weights_reader(session.subscriber());
+  // Every UAV's weights: each lives in its UAV's partition (protocol 6).
+  const transport::Subscriber every_uav(session.participant(), transport::RunAndStreams{run_});
+  transport::Reader<uavmec_PolicyWeights> weights_reader(every_uav);
   transport::Writer<uavmec_Trajectory> writer(session.publisher());
   ASSERT_TRUE(writer.WaitForMatch(DDS_SECS(30))) << learner->Log();
   std::vector<rl::Actor> actors;

@@ -65,6 +65,7 @@ TEST_F(Monitor, ListStatusAndEchoSeeTheRunAndAKilledWorkerTurnsLost) {
   int learners = 0, worker_count = 0;
   std::string role;
   std::map<std::string, std::set<std::string>> writers;  // role -> topics written
+  std::set<std::string> weight_partitions;
   for (const auto& line : Lines(listing)) {
     const auto w = Words(line);
     if (w.size() >= 2 && (w[1] == "uavmec_learner" || w[1] == "uavmec_worker")) {
@@ -73,9 +74,22 @@ TEST_F(Monitor, ListStatusAndEchoSeeTheRunAndAKilledWorkerTurnsLost) {
       EXPECT_NE(line.find("pid "), std::string::npos) << line;
     } else if (w.size() >= 2 && w[0] == "writer") {
       writers[role].insert(w[1]);
-      EXPECT_NE(line.find("[" + run_ + "]"), std::string::npos) << line;
+      // The run's partition, but a world's states and a UAV's weights in their own (protocol 6).
+      if (w[1] == "UavState") {
+        EXPECT_NE(line.find("[" + run_ + "/g0]"), std::string::npos) << line;
+      } else if (w[1] == "PolicyWeights") {
+        const size_t at = line.find("[" + run_ + "/u");
+        EXPECT_NE(at, std::string::npos) << line;
+        if (at != std::string::npos) weight_partitions.insert(line.substr(at, run_.size() + 5));
+      } else {
+        EXPECT_NE(line.find("[" + run_ + "]"), std::string::npos) << line;
+      }
     }
   }
+  EXPECT_EQ(weight_partitions, (std::set<std::string>{"[" + run_ + "/u0]", "[" + run_ + "/u1]",
+                                                      "[" + run_ + "/u2]", "[" + run_ + "/u3]"}))
+      << "one weights writer per UAV, each in its UAV's partition:\n"
+      << listing;
   EXPECT_EQ(learners, 1) << listing;
   EXPECT_EQ(worker_count, 4) << listing;
   EXPECT_EQ(writers["learner"],

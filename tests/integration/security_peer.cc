@@ -122,17 +122,29 @@ int main(int argc, char** argv) {
   }
   const auto& pub = session->publisher();
   const auto& sub = session->subscriber();
+  // The streams kept to their users (each UAV's weights, each world's states) in partitions of
+  // their own: the peer reads them all and writes into them as a worker or the learner would.
+  const transport::Subscriber streams(session->participant(), transport::RunAndStreams{run});
+  std::vector<transport::Publisher> uav_publishers;
+  uav_publishers.reserve(4);
+  for (int u = 0; u < 4; ++u) {
+    uav_publishers.emplace_back(session->participant(), transport::UavPartition(run, u));
+  }
+  const transport::Publisher group0(session->participant(), transport::GroupPartition(run, 0));
   Listen<uavmec_RunInfo> run_info{TryReader<uavmec_RunInfo>(sub)};
-  Listen<uavmec_PolicyWeights> weights{TryReader<uavmec_PolicyWeights>(sub)};
+  Listen<uavmec_PolicyWeights> weights{TryReader<uavmec_PolicyWeights>(streams)};
   Listen<uavmec_LearnerStatus> learner_status{TryReader<uavmec_LearnerStatus>(sub)};
   Listen<uavmec_WorkerStatus> worker_status{TryReader<uavmec_WorkerStatus>(sub)};
   Listen<uavmec_Trajectory> trajectories{TryReader<uavmec_Trajectory>(sub)};
-  Listen<uavmec_UavState> states{TryReader<uavmec_UavState>(sub)};
-  auto weights_writer = TryWriter<uavmec_PolicyWeights>(pub);
+  Listen<uavmec_UavState> states{TryReader<uavmec_UavState>(streams)};
+  std::vector<std::unique_ptr<transport::Writer<uavmec_PolicyWeights>>> weights_writers;
+  for (const auto& uav_publisher : uav_publishers) {
+    weights_writers.push_back(TryWriter<uavmec_PolicyWeights>(uav_publisher));
+  }
   auto run_info_writer = TryWriter<uavmec_RunInfo>(pub);
   auto status_writer = TryWriter<uavmec_LearnerStatus>(pub);
   auto trajectory_writer = TryWriter<uavmec_Trajectory>(pub);
-  auto state_writer = TryWriter<uavmec_UavState>(pub);
+  auto state_writer = TryWriter<uavmec_UavState>(group0);
 
   // Discovery as DDS itself reports it: a participant or writer that authenticated, or any
   // other on an unsecured domain.
@@ -179,7 +191,7 @@ int main(int argc, char** argv) {
   for (std::uint32_t round = 0; dds_time() < end; ++round) {
     for (std::uint32_t u = 0; u < 4; ++u) {
       w.uav = u;
-      Send(weights_writer, w, &wrote_weights);
+      Send(weights_writers[u], w, &wrote_weights);
       t.uav = u;
       t.fragment_seq = round;
       Send(trajectory_writer, t, &wrote_trajectories);
@@ -222,7 +234,7 @@ int main(int argc, char** argv) {
   worker_status.Print();
   trajectories.Print();
   states.Print();
-  if (weights_writer) std::printf("wrote PolicyWeights %ld samples\n", wrote_weights);
+  if (weights_writers[0]) std::printf("wrote PolicyWeights %ld samples\n", wrote_weights);
   if (run_info_writer) std::printf("wrote RunInfo %ld samples\n", wrote_info);
   if (status_writer) std::printf("wrote LearnerStatus %ld samples\n", wrote_status);
   if (trajectory_writer) std::printf("wrote Trajectory %ld samples\n", wrote_trajectories);
