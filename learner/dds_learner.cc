@@ -5,7 +5,6 @@
 
 #include <cstdio>
 #include <cstring>
-#include <functional>
 #include <map>
 #include <memory>
 #include <random>
@@ -60,8 +59,7 @@ class DdsFeed : public LearnerFeed {
       : o_(o),
         cfg_(o.config),
         params_(config::ToSimParams(cfg_)),
-        stop_requested_(hooks.stop_requested ? hooks.stop_requested
-                                             : [] { return process::StopRequested(); }),
+        hooks_(hooks),
         session_(cfg_.run().name(), o.domain),
         other_status_reader_(session_.subscriber()),
         run_info_writer_(session_.publisher()),
@@ -99,6 +97,8 @@ class DdsFeed : public LearnerFeed {
     TakeExpert();
     TakeTrajectories();
   }
+
+  bool CanIdle() const override { return true; }
 
   bool ReadyToUpdate(const rl::LearnerCore& core) const override {
     return !core.NeedsExpert() || core.ExpertBufferFull();
@@ -207,7 +207,7 @@ class DdsFeed : public LearnerFeed {
   // (another incarnation, not finished) would have both take the workers; refuse, naming it.
   void RefuseIfAnotherLearner() {
     const std::int64_t until = MonotonicNs() + kOtherLearnerProbeNs;
-    while (MonotonicNs() < until && !stop_requested_()) {
+    while (MonotonicNs() < until && !hooks_.StopRequested()) {
       TakeOtherStatus();
       if (!others_.empty()) {
         const auto& [id, version] = *others_.begin();
@@ -405,7 +405,7 @@ class DdsFeed : public LearnerFeed {
   config::RunConfig cfg_;
   sim::SimParams params_;
   rl::LearnerCore* core_ = nullptr;  // the driver's, from Start on
-  const std::function<bool()> stop_requested_;
+  const DriverHooks hooks_;          // the driver's, for the stop check of the start-up probe
   transport::RunSession session_;
   // Created before this learner's own status writer, so it only ever hears others (and itself,
   // told apart by incarnation).

@@ -88,6 +88,7 @@ class InProcessFeed : public LearnerFeed {
     Hand(core);
   }
 
+  bool CanIdle() const override { return false; }
   std::string WaitingFor(const rl::LearnerCore&) const override { return ""; }
   // Every slot sees every peer's true position and the schedule is fixed: always reproducible.
   std::string NotReproducibleBecause(const rl::LearnerCore&) const override { return ""; }

@@ -30,10 +30,6 @@ RunDriver::RunDriver(const LearnerOptions& options, DriverHooks hooks)
       ckpt_path_(options.out_dir + "/latest.ckpt"),
       core_(options.config, options.threads) {}
 
-bool RunDriver::StopRequested() const {
-  return hooks_.stop_requested ? hooks_.stop_requested() : process::StopRequested();
-}
-
 int RunDriver::Run(LearnerFeed& feed) {
   const config::RunConfig& cfg = o_.config;
   std::filesystem::create_directories(o_.out_dir);
@@ -56,7 +52,7 @@ int RunDriver::Run(LearnerFeed& feed) {
   const std::int64_t total = cfg.run().episodes();
   const double stall_s = cfg.run().stall_timeout_s();
   bool stalled = false;
-  while (!StopRequested() && core_.episodes() < total) {
+  while (!hooks_.StopRequested() && core_.episodes() < total) {
     feed.Gather(core_);
     std::vector<rl::UpdateStats> stats;
     if (feed.ReadyToUpdate(core_)) stats = core_.UpdateReady();
@@ -67,8 +63,7 @@ int RunDriver::Run(LearnerFeed& feed) {
     }
     const double idle = SecondsSince(last_progress_ns_);
     feed.AfterRound(core_, idle);
-    // A feed that never waits (the in-process worlds) has no idle time, only long rounds.
-    if (feed.WaitingFor(core_).empty()) continue;
+    if (!feed.CanIdle()) continue;
     if (idle >= process::kWaitReportS && SecondsSince(last_wait_log_ns_) >= process::kWaitReportS) {
       Log(o_.quiet, "waiting {:.0f} s for {}", idle, feed.WaitingFor(core_));
       last_wait_log_ns_ = MonotonicNs();
@@ -79,7 +74,7 @@ int RunDriver::Run(LearnerFeed& feed) {
     }
   }
   if (checkpointed_updates_ != core_.updates()) Checkpoint();
-  const bool stopped = StopRequested() && !stalled && core_.episodes() < total;
+  const bool stopped = hooks_.StopRequested() && !stalled && core_.episodes() < total;
   WriteSummary(feed, !stopped && !stalled, stalled);
   if (stalled) {
     spdlog::error(

@@ -14,6 +14,7 @@
 
 #include "eval/json.h"
 #include "learner/options.h"
+#include "process/process.h"
 #include "rl/learner_core.h"
 #include "rl/metrics.h"
 
@@ -42,7 +43,11 @@ class LearnerFeed {
   // played and handed to the core; DDS: the status topic and the weights republished while idle).
   virtual void AfterRound(rl::LearnerCore& core, double idle_s) = 0;
 
-  // What the next update waits for, in words ("" when the feed cannot wait).
+  // Whether the run can go without an update for a while: a feed of other processes waits for
+  // them (idle report, stall policy); the in-process worlds play every batch themselves, so a long
+  // round is work, not a wait.
+  virtual bool CanIdle() const = 0;
+  // What the next update waits for, in words (asked only of a feed that can idle).
   virtual std::string WaitingFor(const rl::LearnerCore& core) const = 0;
   // Why the run is off the bit-reproducible path ("" while it is on it).
   virtual std::string NotReproducibleBecause(const rl::LearnerCore& core) const = 0;
@@ -58,6 +63,10 @@ class LearnerFeed {
 // predicate the test gives.
 struct DriverHooks {
   std::function<bool()> stop_requested;  // empty: process::StopRequested
+
+  bool StopRequested() const {
+    return stop_requested ? stop_requested() : process::StopRequested();
+  }
 };
 
 class RunDriver {
@@ -74,7 +83,6 @@ class RunDriver {
   rl::LearnerCore& core() { return core_; }
 
  private:
-  bool StopRequested() const;
   void WriteRound(const std::vector<rl::UpdateStats>& stats, LearnerFeed& feed);
   void Checkpoint();
   void WriteSummary(const LearnerFeed& feed, bool finished, bool stalled) const;

@@ -20,12 +20,12 @@ constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
 
 DdsStateLink::DdsStateLink(const transport::RunSession& session, const std::string& run,
                            const sim::SimParams& params, const transport::RunDims& dims, int group,
-                           int uav, LogOnceFn log_once)
+                           int uav, process::OnceLog* logged)
     : params_(params),
       dims_(dims),
       group_(group),
       uav_(uav),
-      log_once_(std::move(log_once)),
+      logged_(logged),
       publisher_(session.participant(), transport::GroupPartition(run, group)),
       subscriber_(session.participant(), transport::GroupPartition(run, group)),
       reader_(subscriber_),
@@ -50,15 +50,15 @@ void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state
     const transport::SampleCheck check =
         transport::CheckUavState(s, dims_, transport::Box{b.x0, b.x1, b.y0, b.y1});
     if (!check.ok()) {
-      log_once_("state " + std::to_string(s.uav) + transport::RejectCauseName(check.cause()),
-                "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
+      logged_->Warn("state " + std::to_string(s.uav) + transport::RejectCauseName(check.cause()),
+                    "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
       return;
     }
     if (owner_.Check(s.uav, info.publication_handle, reader_.handle()) ==
         transport::Ownership::kImpostor) {
-      log_once_("state impostor " + std::to_string(s.uav),
-                "dropped UavState for uav " + std::to_string(s.uav) +
-                    " from a second writer while the first is there");
+      logged_->Warn("state impostor " + std::to_string(s.uav),
+                    "dropped UavState for uav " + std::to_string(s.uav) +
+                        " from a second writer while the first is there");
       return;
     }
     on_state(PeerState{static_cast<int>(s.uav), s.episode, s.slot, s.positions._buffer});
@@ -78,13 +78,13 @@ void DdsStateLink::WaitForPeers(std::uint32_t peers) {
 
 DdsLearnerLink::DdsLearnerLink(const transport::RunSession& session, const config::RunConfig& cfg,
                                const transport::RunDims& dims, const std::string& run, int group,
-                               int uav, LogOnceFn log_once)
+                               int uav, process::OnceLog* logged)
     : cfg_(cfg),
       dims_(dims),
       run_(run),
       group_(group),
       uav_(uav),
-      log_once_(std::move(log_once)),
+      logged_(logged),
       process_id_(transport::ProcessId("worker")),
       run_info_reader_(session.subscriber()),
       weights_subscriber_(session.participant(), transport::UavPartition(run, uav)),
@@ -117,9 +117,9 @@ void DdsLearnerLink::TakeLearners(
       why = transport::ConfigMismatch(cfg_, info);
     }
     if (!why.empty()) {
-      log_once_("runinfo " + transport::IncarnationText(info.incarnation),
-                "ignoring the RunInfo of learner " + std::string(info.learner_id) + " (" +
-                    transport::IncarnationText(info.incarnation) + "): " + why);
+      logged_->Warn("runinfo " + transport::IncarnationText(info.incarnation),
+                    "ignoring the RunInfo of learner " + std::string(info.learner_id) + " (" +
+                        transport::IncarnationText(info.incarnation) + "): " + why);
       return;
     }
     announced_.insert(info.incarnation);
@@ -136,17 +136,17 @@ void DdsLearnerLink::TakeWeights(
     if (w.uav != static_cast<std::uint32_t>(uav_)) return;  // a stranger's, in this partition
     const transport::SampleCheck check = transport::CheckPolicyWeights(w, dims_);
     if (!check.ok()) {
-      log_once_(std::string("weights ") + transport::RejectCauseName(check.cause()),
-                "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
+      logged_->Warn(std::string("weights ") + transport::RejectCauseName(check.cause()),
+                    "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
       return;
     }
     if (w.incarnation == followed &&
         weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
             transport::Ownership::kImpostor) {
-      log_once_("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
-                                        " from a second writer claiming the learner " +
-                                        transport::IncarnationText(w.incarnation) +
-                                        " while its own writer is there");
+      logged_->Warn("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
+                                            " from a second writer claiming the learner " +
+                                            transport::IncarnationText(w.incarnation) +
+                                            " while its own writer is there");
       return;
     }
     on_weights(w.incarnation, transport::ToWeights(w));

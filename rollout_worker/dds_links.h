@@ -9,6 +9,7 @@
 #include <string>
 
 #include "config.pb.h"
+#include "process/once_log.h"
 #include "rollout_worker/learner_link.h"
 #include "rollout_worker/position_exchange.h"
 #include "sim/params.h"
@@ -19,9 +20,6 @@
 
 namespace uavmec::worker {
 
-// Logs `message` once per `key` (a warning), for drops that would otherwise repeat every sample.
-using LogOnceFn = std::function<void(const std::string& key, const std::string& message)>;
-
 // UavState over DDS for the position exchange: this worker's world (group) only, each state
 // validated against the run's dimensions and the sender's sub-area, and from the sender's own
 // writer while that writer is alive.
@@ -31,7 +29,7 @@ class DdsStateLink : public StateLink {
   // states of other worlds never reach this process.
   DdsStateLink(const transport::RunSession& session, const std::string& run,
                const sim::SimParams& params, const transport::RunDims& dims, int group, int uav,
-               LogOnceFn log_once);
+               process::OnceLog* logged);
   void Send(std::uint32_t episode, std::uint32_t slot,
             const std::vector<double>& positions) override;
   void Receive(const std::function<void(const PeerState&)>& on_state) override;
@@ -46,7 +44,7 @@ class DdsStateLink : public StateLink {
   const sim::SimParams params_;
   const transport::RunDims dims_;
   const int group_, uav_;
-  LogOnceFn log_once_;
+  process::OnceLog* logged_;          // the worker's, outlives the link
   transport::Publisher publisher_;    // in GroupPartition
   transport::Subscriber subscriber_;  // in GroupPartition
   transport::Reader<uavmec_UavState> reader_;
@@ -62,7 +60,7 @@ class DdsLearnerLink : public LearnerLink {
   // accepted only if it agrees with it (transport::ConfigMismatch) and with `dims`.
   DdsLearnerLink(const transport::RunSession& session, const config::RunConfig& cfg,
                  const transport::RunDims& dims, const std::string& run, int group, int uav,
-                 LogOnceFn log_once);
+                 process::OnceLog* logged);
 
   void TakeLearners(
       const std::function<void(std::uint64_t, const LearnerInfo&)>& on_learner) override;
@@ -91,7 +89,7 @@ class DdsLearnerLink : public LearnerLink {
   const transport::RunDims dims_;
   const std::string run_;
   const int group_, uav_;
-  LogOnceFn log_once_;
+  process::OnceLog* logged_;  // the worker's, outlives the link
   const std::string process_id_;
   transport::Reader<uavmec_RunInfo> run_info_reader_;
   transport::Subscriber weights_subscriber_;  // in this UAV's UavPartition

@@ -42,13 +42,10 @@ int RunWorker(const WorkerOptions& o) {
                info->replicas, info->groups);
 
   process::OnceLog logged;
-  const LogOnceFn log_once = [&logged](const std::string& key, const std::string& message) {
-    logged.Warn(key, message);
-  };
   const sim::SimParams params = config::ToSimParams(cfg);
   const transport::RunDims dims = transport::RunDims::FromRunInfo(*info);
-  DdsLearnerLink learner(session, cfg, dims, o.join.run, o.group, o.uav, log_once);
-  DdsStateLink peers(session, o.join.run, params, dims, o.group, o.uav, log_once);
+  DdsLearnerLink learner(session, cfg, dims, o.join.run, o.group, o.uav, &logged);
+  DdsStateLink peers(session, o.join.run, params, dims, o.group, o.uav, &logged);
 
   WorkerSetup setup;
   setup.uav = o.uav;

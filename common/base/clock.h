@@ -1,7 +1,7 @@
 // The one clock of the process layer: monotonic nanoseconds as a plain int64 (the steady clock,
 // which never jumps with the wall clock). DDS durations (dds_duration_t) are int64 nanoseconds
 // too, so a deadline or a wait slice passes to Cyclone without a conversion; everything that
-// times a wait, a rate or a timeout in a process uses these three functions and nothing else.
+// times a wait, a rate or a timeout in a process uses the functions below and nothing else.
 #pragma once
 
 #include <chrono>

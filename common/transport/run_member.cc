@@ -105,6 +105,8 @@ config::RunConfig LearnerConfig(const uavmec_RunInfo& info) {
 }
 
 std::string ConfigMismatch(const config::RunConfig& mine, const uavmec_RunInfo& info) {
+  // The learner's config text is parsed only to name a difference the hashes already showed.
+  if (config::RolloutConfigHash(mine) == info.config_hash) return "";
   std::optional<config::RunConfig> learners;
   std::string unreadable;
   try {

@@ -39,7 +39,7 @@ class DdsLinks : public ::testing::Test {
     dims_.slots = params_.slots;
     dims_.replicas = 1;
   }
-  const LogOnceFn quiet_ = [](const std::string&, const std::string&) {};
+  process::OnceLog logged_;
   std::string run_;
   int domain_ = 0;
   config::RunConfig cfg_;
@@ -55,9 +55,9 @@ std::vector<double> CentreOf(const sim::SimParams& p, int uav) {
 
 TEST_F(DdsLinks, AWorkerOfGroupOneReceivesNoStateOfGroupZero) {
   transport::RunSession a(run_, domain_), b(run_, domain_), c(run_, domain_);
-  DdsStateLink g0u0(a, run_, params_, dims_, 0, 0, quiet_);
-  DdsStateLink g0u1(b, run_, params_, dims_, 0, 1, quiet_);
-  DdsStateLink g1u0(c, run_, params_, dims_, 1, 0, quiet_);
+  DdsStateLink g0u0(a, run_, params_, dims_, 0, 0, &logged_);
+  DdsStateLink g0u1(b, run_, params_, dims_, 0, 1, &logged_);
+  DdsStateLink g1u0(c, run_, params_, dims_, 1, 0, &logged_);
   g0u0.WaitForPeers(1);
   g0u1.WaitForPeers(1);
   constexpr int kSent = 5;
@@ -84,8 +84,8 @@ TEST_F(DdsLinks, AWorkerOfGroupOneReceivesNoStateOfGroupZero) {
 
 TEST_F(DdsLinks, AWorkerOfUavTwoReceivesNoWeightsOfUavZero) {
   transport::RunSession learner(run_, domain_), w0(run_, domain_), w2(run_, domain_);
-  DdsLearnerLink uav0(w0, cfg_, dims_, run_, 0, 0, quiet_);
-  DdsLearnerLink uav2(w2, cfg_, dims_, run_, 0, 2, quiet_);
+  DdsLearnerLink uav0(w0, cfg_, dims_, run_, 0, 0, &logged_);
+  DdsLearnerLink uav2(w2, cfg_, dims_, run_, 0, 2, &logged_);
   // The learner's side, as the DDS feed has it: one publisher per UAV partition.
   std::deque<transport::Publisher> publishers;
   std::vector<transport::Writer<uavmec_PolicyWeights>> writers;
