@@ -278,7 +278,7 @@ supervise() {
     echo "== run_hosts: $name exited $rc at $(date -u +%Y-%m-%dT%H:%M:%SZ)" >> "$out/$name.log"
     [ ! -e "$state/stopping" ] || return 0
     if [ "$rc" -eq 0 ]; then return 0; fi
-    if [ "$restart" != yes ] || [ "$rc" -eq 3 ] || [ "$rc" -eq 5 ]; then
+    if [ "$restart" != yes ] || [ "$rc" -eq 3 ] || [ "$rc" -eq 5 ] || [ "$rc" -eq 7 ]; then
       echo "run_hosts.sh: $name exited $rc (see $out/$name.log)" >&2
       return 0
     fi

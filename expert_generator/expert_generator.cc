@@ -148,9 +148,11 @@ int RunExpertGenerator(const ExpertOptions& o) {
   // The learner's E, groups and sync mode and lag: the expert's episodes do not depend on them (a
   // batch size only groups the same episodes), so they are not this process's to disagree with.
   const auto info = transport::WaitForRunInfo(
-      session, o.join.run, o.join.domain, o.join.learner_timeout_s, [&](const uavmec_RunInfo& i) {
+      session, o.join.run, o.join.domain, o.join.learner_timeout_s,
+      [&](const uavmec_RunInfo& i) {
         return transport::ConfigMismatch(transport::WithLearnersChoices(cfg, i), i);
-      });
+      },
+      cfg.run().on_contested() == config::Run::STOP);
   cfg = transport::WithLearnersChoices(cfg, *info);
   // The buffer size is the learner's (gail is not part of the rollout config hash).
   const std::int64_t buffer_episodes =

@@ -1,7 +1,8 @@
 // uavmec_expert: runs the heuristic Expert on whole in-process worlds and publishes its
 // (o, flight, alloc) samples per UAV to the learner until the learner's expert buffer is full.
 // Exit codes as uavmec_worker's: 0 done, 2 error, 3 config mismatch, 4 no learner at the start,
-// 5 stalled (run.stall_timeout_s). A learner that goes quiet is waited for, saying so.
+// 5 stalled (run.stall_timeout_s), 7 a contested RunInfo. A learner that goes quiet is waited for,
+// saying so.
 #include "expert_generator/expert_generator.h"
 #include "process/cli.h"
 #include "transport/join_cli.h"

@@ -16,6 +16,7 @@
 #include "learner/fragment_sequence.h"
 #include "learner/run_driver.h"
 #include "process/process.h"
+#include "transport/contest.h"
 #include "transport/convert.h"
 #include "transport/endpoint.h"
 #include "transport/entity.h"
@@ -52,7 +53,9 @@ std::uint64_t NewIncarnation() {
 }
 
 // The learner's topics: trajectories and expert samples in (each validated, owned by its first
-// writer, sequence-checked), RunInfo, weights and status out.
+// writer, sequence-checked), RunInfo, weights and status out. A stream with two writers at once is
+// contested (transport/contest.h): the run's RunInfo too, read back to see who else claims this
+// learner's incarnation, and the run's weights when another learner incarnation speaks for them.
 class DdsFeed : public LearnerFeed {
  public:
   DdsFeed(const LearnerOptions& o, const DriverHooks& hooks)
@@ -62,10 +65,12 @@ class DdsFeed : public LearnerFeed {
         hooks_(hooks),
         session_(cfg_.run().name(), o.domain),
         other_status_reader_(session_.subscriber()),
+        run_info_reader_(session_.subscriber()),
         run_info_writer_(session_.publisher()),
         status_writer_(session_.publisher()),
         trajectory_reader_(session_.subscriber()),
         expert_reader_(session_.subscriber()),
+        ledger_(cfg_.run().on_contested() == config::Run::STOP, cfg_.run().contest_grace_s()),
         process_id_(transport::ProcessId("learner")),
         incarnation_(NewIncarnation()) {
     // One publisher per UAV in that UAV's partition: a worker's weights reader (in its own UAV's
@@ -96,7 +101,10 @@ class DdsFeed : public LearnerFeed {
     trajectory_reader_.WaitForData(kDataWait);
     TakeExpert();
     TakeTrajectories();
+    TakeRunInfo();
   }
+
+  std::string StopBecause() const override { return ledger_.StopBecause(); }
 
   bool CanIdle() const override { return true; }
 
@@ -111,8 +119,8 @@ class DdsFeed : public LearnerFeed {
 
   void AfterRound(rl::LearnerCore& core, double idle_s) override {
     if (SecondsSince(last_status_ns_) > kStatusEveryS) {
-      PublishStatus(false);
       WarnAboutOtherLearners();
+      PublishStatus(false);
       last_status_ns_ = MonotonicNs();
     }
     // Weights that a worker lost (a sample pushed out of its reader's cache by a flood, a
@@ -149,9 +157,32 @@ class DdsFeed : public LearnerFeed {
       j.Key("fallback_slots").Int(Count(fallback_by_sender_, key)).EndObject();
     }
     j.EndArray();
+    j.Key("on_contested").Str(config::Run::OnContested_Name(cfg_.run().on_contested()));
+    j.Key("contested").BeginArray();
+    for (const transport::Stream& stream : ledger_.contested()) {
+      j.BeginObject().Key("stream").Str(stream.Text());
+      j.Key("description").Str(ledger_.Describe(stream));
+      j.Key("writers").BeginArray();
+      for (const auto& w : ledger_.WritersOf(stream)) {
+        j.BeginObject().Key("participant").Str(w.name.participant);
+        j.Key("process").Str(w.name.process).Key("sent").Int(w.sent).Key("used").Int(w.used);
+        j.EndObject();
+      }
+      j.EndArray().EndObject();
+    }
+    j.EndArray();
   }
 
  private:
+  // Records a contest the first time `stream` has it, and says so once.
+  void Contest(const transport::Stream& stream, const std::string& note = "") {
+    if (!ledger_.MarkContested(stream, note)) return;
+    const bool stop = ledger_.stops();
+    spdlog::error("contested stream {}: {} ({})", stream.Text(), ledger_.Describe(stream),
+                  stop ? "run.on_contested STOP: stopping before the next update"
+                       : "run.on_contested FLAG: going on with the first writer's samples; the "
+                         "run is not reproducible");
+  }
   static std::int64_t Count(const std::map<SenderKey, std::int64_t>& m, const SenderKey& key) {
     const auto it = m.find(key);
     return it == m.end() ? 0 : it->second;
@@ -174,6 +205,7 @@ class DdsFeed : public LearnerFeed {
 
   // Why the run is off the bit-reproducible path ("" while it is on it).
   std::string NotReproducibleBecause(const rl::LearnerCore& core) const override {
+    if (ledger_.any()) return "contested stream(s): " + ledger_.ContestedList();
     if (!cfg_.run().sync()) return "async mode";
     if (core.fallback_slots() > 0) {
       return std::to_string(core.fallback_slots()) +
@@ -228,7 +260,8 @@ class DdsFeed : public LearnerFeed {
     });
   }
 
-  // A learner that started at the same moment (both probes came up empty) shows up here.
+  // A learner that started at the same moment (both probes came up empty) shows up here: the
+  // run's weights then have two sources, a contest.
   void WarnAboutOtherLearners() {
     TakeOtherStatus();
     for (const auto& [id, version] : others_) {
@@ -237,8 +270,25 @@ class DdsFeed : public LearnerFeed {
             "another learner speaks for run '{}': {} at version {}; workers follow the first one "
             "they joined",
             cfg_.run().name(), id, version);
+        Contest(transport::Stream{"PolicyWeights"},
+                "a second learner speaks for the run's weights: " + id + " at version " +
+                    std::to_string(version) + ", beside this one, " + process_id_ +
+                    " (incarnation " + transport::IncarnationText(incarnation_) + ")");
       }
     }
+  }
+
+  // The run's RunInfo as the others read it: a sample of another writer that claims this
+  // learner's incarnation is a forgery that the workers and the expert may take for this one's.
+  void TakeRunInfo() {
+    const dds_instance_handle_t mine = run_info_writer_.instance_handle();
+    run_info_reader_.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t& info) {
+      if (!info.valid_data || s.incarnation != incarnation_) return;
+      const transport::Stream stream{"RunInfo"};
+      ledger_.Count(stream, run_info_reader_.handle(), info.publication_handle,
+                    info.publication_handle == mine);
+      if (info.publication_handle != mine) Contest(stream);
+    });
   }
 
   void PublishRunInfo() {
@@ -308,6 +358,7 @@ class DdsFeed : public LearnerFeed {
     s.fragment_gaps = static_cast<std::uint32_t>(gaps_);
     s.fallback_slots = static_cast<std::uint32_t>(core_->fallback_slots());
     s.reproducible = NotReproducibleBecause(*core_).empty();
+    transport::CopyString(s.contested, sizeof s.contested, ledger_.ContestedList());
     s.finished = finished;
     // A learner that waits for the expert needs no particular batch yet.
     const bool expert_first = core_->NeedsExpert() && !core_->ExpertBufferFull();
@@ -333,15 +384,21 @@ class DdsFeed : public LearnerFeed {
     expert_reader_.Take([this](const uavmec_ExpertSamples& s, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
       const std::string sender = "expert uav " + std::to_string(s.uav);
-      const transport::SampleCheck check = transport::CheckExpertSamples(s, dims_);
+      const transport::SampleCheck check = transport::CheckExpertSamples(s, dims_, obs_bounds_);
       if (!check.ok())
         return Drop(std::string("expert_") + transport::RejectCauseName(check.cause()), sender,
                     check.message());
-      if (expert_owner_.Check(s.uav, info.publication_handle, expert_reader_.handle()) ==
-          Ownership::kImpostor) {
+      const transport::Stream stream{"ExpertSamples", -1, s.uav};
+      const Ownership owner =
+          expert_owner_.Check(s.uav, info.publication_handle, expert_reader_.handle());
+      if (owner == Ownership::kTakeover) ledger_.OwnerChanged(stream);
+      if (owner == Ownership::kImpostor) {
+        ledger_.Count(stream, expert_reader_.handle(), info.publication_handle, false);
+        if (ledger_.SecondWriter(stream)) Contest(stream);
         return Drop("expert_impostor", sender, "a second expert writer while the first is there");
       }
       const std::string cause = core_->AddExpertSamples(transport::ToExpertSamples(s));
+      ledger_.Count(stream, expert_reader_.handle(), info.publication_handle, cause.empty());
       if (cause.empty()) {
         expert_received_ += s.count;
       } else if (logged_.insert(cause + "|" + sender).second) {
@@ -362,43 +419,57 @@ class DdsFeed : public LearnerFeed {
       if (s.uav >= dims_.num_uavs || s.group >= static_cast<std::uint32_t>(cfg_.run().groups())) {
         return Drop("range", sender, "no such sender (uav or group out of range)");
       }
-      // One writer speaks for a (group, uav) while it is there (transport/ownership.h).
-      const SenderKey key{s.group, s.uav};
-      switch (trajectory_owner_.Check(key, info.publication_handle, trajectory_reader_.handle())) {
-        case Ownership::kImpostor:
-          return Drop("impostor", sender,
-                      "a second writer for this (group, uav) while the first is there");
-        case Ownership::kTakeover:
-          Log("a new writer took over {} (the previous one is gone)", sender);
-          senders_[key] = FragmentSequence{};
-          break;
-        case Ownership::kOwner:
-          break;
-      }
-      // Sequence next, on every message of the sender, so a gap means a message that never
-      // arrived, not one that arrived malformed. A re-sent batch fills its gap.
-      FragmentSequence& st = senders_[key];
-      if (st.Seen(s.fragment_seq)) {
-        return Drop("duplicate", sender, "fragment_seq " + std::to_string(s.fragment_seq));
-      }
-      gaps_ = std::max<std::int64_t>(0, gaps_ + st.Take(s.fragment_seq));
-      const transport::SampleCheck check = transport::CheckTrajectory(s, dims_);
-      if (!check.ok()) {
-        return Drop(transport::RejectCauseName(check.cause()), sender, check.message());
-      }
-      rl::Trajectory t = transport::ToTrajectory(s, params_.slots);
-      const std::string cause = core_->AddTrajectory(std::move(t));
-      if (!cause.empty()) {
-        if (logged_.insert(cause + "|" + sender).second) {
-          spdlog::warn("dropped {} trajectory from {} (version {})", cause, sender,
-                       s.policy_version);
-        }
-        return;
-      }
-      ++accepted_;
-      ++accepted_by_sender_[key];
-      fallback_by_sender_[key] += s.fallback_slots;
+      const bool used = AcceptTrajectory(s, info, sender);
+      ledger_.Count(transport::Stream{"Trajectory", s.group, s.uav}, trajectory_reader_.handle(),
+                    info.publication_handle, used);
     });
+  }
+
+  // Whether the core took the trajectory of a real sender; every refusal is counted by cause.
+  bool AcceptTrajectory(const uavmec_Trajectory& s, const dds_sample_info_t& info,
+                        const std::string& sender) {
+    // One writer speaks for a (group, uav) while it is there (transport/ownership.h).
+    const SenderKey key{s.group, s.uav};
+    switch (trajectory_owner_.Check(key, info.publication_handle, trajectory_reader_.handle())) {
+      case Ownership::kImpostor:
+        if (ledger_.SecondWriter(transport::Stream{"Trajectory", s.group, s.uav})) {
+          Contest(transport::Stream{"Trajectory", s.group, s.uav});
+        }
+        Drop("impostor", sender, "a second writer for this (group, uav) while the first is there");
+        return false;
+      case Ownership::kTakeover:
+        Log("a new writer took over {} (the previous one is gone)", sender);
+        ledger_.OwnerChanged(transport::Stream{"Trajectory", s.group, s.uav});
+        senders_[key] = FragmentSequence{};
+        break;
+      case Ownership::kOwner:
+        break;
+    }
+    // Sequence next, on every message of the sender, so a gap means a message that never
+    // arrived, not one that arrived malformed. A re-sent batch fills its gap.
+    FragmentSequence& st = senders_[key];
+    if (st.Seen(s.fragment_seq)) {
+      Drop("duplicate", sender, "fragment_seq " + std::to_string(s.fragment_seq));
+      return false;
+    }
+    gaps_ = std::max<std::int64_t>(0, gaps_ + st.Take(s.fragment_seq));
+    const transport::SampleCheck check = transport::CheckTrajectory(s, dims_, obs_bounds_);
+    if (!check.ok()) {
+      Drop(transport::RejectCauseName(check.cause()), sender, check.message());
+      return false;
+    }
+    rl::Trajectory t = transport::ToTrajectory(s, params_.slots);
+    const std::string cause = core_->AddTrajectory(std::move(t));
+    if (!cause.empty()) {
+      if (logged_.insert(cause + "|" + sender).second) {
+        spdlog::warn("dropped {} trajectory from {} (version {})", cause, sender, s.policy_version);
+      }
+      return false;
+    }
+    ++accepted_;
+    ++accepted_by_sender_[key];
+    fallback_by_sender_[key] += s.fallback_slots;
+    return true;
   }
 
   LearnerOptions o_;
@@ -410,6 +481,7 @@ class DdsFeed : public LearnerFeed {
   // Created before this learner's own status writer, so it only ever hears others (and itself,
   // told apart by incarnation).
   transport::Reader<uavmec_LearnerStatus> other_status_reader_;
+  transport::Reader<uavmec_RunInfo> run_info_reader_;  // this learner's own and any forgery
   transport::Writer<uavmec_RunInfo> run_info_writer_;
   std::vector<transport::Publisher> weights_publishers_;  // by uav, in UavPartition
   std::vector<transport::Writer<uavmec_PolicyWeights>> weights_writers_;
@@ -419,6 +491,8 @@ class DdsFeed : public LearnerFeed {
   transport::WriterOwnership<SenderKey> trajectory_owner_;
   transport::WriterOwnership<std::uint32_t> expert_owner_;
   transport::RunDims dims_;
+  const transport::ObservationBounds obs_bounds_ = sim::ObservationBounds(params_);
+  transport::ContestLedger ledger_;
   std::string process_id_;
   const std::uint64_t incarnation_;
   std::int64_t resumed_version_ = -1;

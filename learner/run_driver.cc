@@ -52,8 +52,12 @@ int RunDriver::Run(LearnerFeed& feed) {
   const std::int64_t total = cfg.run().episodes();
   const double stall_s = cfg.run().stall_timeout_s();
   bool stalled = false;
+  std::string must_stop;
   while (!hooks_.StopRequested() && core_.episodes() < total) {
     feed.Gather(core_);
+    // Before the update: the batch being gathered may hold the contested samples.
+    must_stop = feed.StopBecause();
+    if (!must_stop.empty()) break;
     std::vector<rl::UpdateStats> stats;
     if (feed.ReadyToUpdate(core_)) stats = core_.UpdateReady();
     feed.Updated(core_, !stats.empty());
@@ -73,9 +77,19 @@ int RunDriver::Run(LearnerFeed& feed) {
       break;
     }
   }
-  if (checkpointed_updates_ != core_.updates()) Checkpoint();
+  // A contested stop leaves a checkpoint even before the first update: what it stopped at is
+  // then on disk beside the summary that says why.
+  if (checkpointed_updates_ != core_.updates() || !must_stop.empty()) Checkpoint();
+  if (!must_stop.empty()) {
+    WriteSummary(feed, false, false, must_stop);
+    spdlog::error(
+        "stopped: {}; checkpoint {} written at version {} (the state before that batch); "
+        "exiting {} (run.on_contested STOP)",
+        must_stop, ckpt_path_, core_.min_version(), process::kExitContested);
+    return process::kExitContested;
+  }
   const bool stopped = hooks_.StopRequested() && !stalled && core_.episodes() < total;
-  WriteSummary(feed, !stopped && !stalled, stalled);
+  WriteSummary(feed, !stopped && !stalled, stalled, "");
   if (stalled) {
     spdlog::error(
         "stalled: no update for {:.0f} s (run.stall_timeout_s) while waiting for {}; checkpoint "
@@ -116,10 +130,12 @@ void RunDriver::WriteRound(const std::vector<rl::UpdateStats>& stats, LearnerFee
 
 // What the run saw, for people and for the tests: versions, whether it stayed reproducible, drops
 // by cause, and the feed's own figures (acceptance per sender over DDS).
-void RunDriver::WriteSummary(const LearnerFeed& feed, bool finished, bool stalled) const {
+void RunDriver::WriteSummary(const LearnerFeed& feed, bool finished, bool stalled,
+                             const std::string& stopped_because) const {
   eval::Json j;
   j.BeginObject().Key("finished").Bool(finished);
   j.Key("stalled").Bool(stalled);
+  j.Key("stopped_because").Str(stopped_because);
   if (stalled) j.Key("waiting_for").Str(feed.WaitingFor(core_));
   j.Key("resumed_version").Int(resumed_version_);
   j.Key("episodes").Int(core_.episodes()).Key("version").Int(core_.min_version());

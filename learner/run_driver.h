@@ -51,6 +51,10 @@ class LearnerFeed {
   virtual std::string WaitingFor(const rl::LearnerCore& core) const = 0;
   // Why the run is off the bit-reproducible path ("" while it is on it).
   virtual std::string NotReproducibleBecause(const rl::LearnerCore& core) const = 0;
+  // Why the run must stop now, before the next update ("" while it goes on): a contested stream
+  // under run.on_contested STOP (transport/contest.h). The driver then writes the checkpoint of
+  // the state before the batch being gathered and exits kExitContested.
+  virtual std::string StopBecause() const { return ""; }
   // Appended to each progress line.
   virtual std::string ProgressSuffix() const { return ""; }
   // The feed's own figures for learner_summary.json (keys of the summary's object).
@@ -76,8 +80,9 @@ class RunDriver {
   RunDriver& operator=(const RunDriver&) = delete;
 
   // Runs the training to run.episodes, a stop or a stall; returns the exit code (kExitOk done or
-  // stopped, kExitStalled after run.stall_timeout_s without an update). The checkpoint of the last
-  // update and learner_summary.json are written on every one of those paths.
+  // stopped, kExitStalled after run.stall_timeout_s without an update, kExitContested when the
+  // feed says it must stop). The checkpoint of the last update and learner_summary.json are
+  // written on every one of those paths.
   int Run(LearnerFeed& feed);
 
   rl::LearnerCore& core() { return core_; }
@@ -85,7 +90,8 @@ class RunDriver {
  private:
   void WriteRound(const std::vector<rl::UpdateStats>& stats, LearnerFeed& feed);
   void Checkpoint();
-  void WriteSummary(const LearnerFeed& feed, bool finished, bool stalled) const;
+  void WriteSummary(const LearnerFeed& feed, bool finished, bool stalled,
+                    const std::string& stopped_because) const;
 
   const LearnerOptions o_;
   const DriverHooks hooks_;

@@ -93,7 +93,8 @@ nlohmann::ordered_json ToJson(const uavmec_LearnerStatus& s) {
           {"finished", s.finished},
           {"waiting_batch", s.waiting_batch},
           {"missing", Array(s.missing)},
-          {"waiting_for", s.waiting_for}};
+          {"waiting_for", s.waiting_for},
+          {"contested", s.contested}};
 }
 
 nlohmann::ordered_json ToJson(const uavmec_WorkerStatus& s) {
@@ -106,7 +107,8 @@ nlohmann::ordered_json ToJson(const uavmec_WorkerStatus& s) {
           {"timeouts", s.timeouts},
           {"batches", s.batches},
           {"incarnation", transport::IncarnationText(s.incarnation)},
-          {"waiting_for", s.waiting_for}};
+          {"waiting_for", s.waiting_for},
+          {"contested", s.contested}};
 }
 
 nlohmann::ordered_json ToJson(const uavmec_UavState& s) {

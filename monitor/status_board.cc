@@ -103,6 +103,7 @@ std::string StatusBoard::Render(double now_s) const {
     o << line;
     o << "        drops: " << Drops(s) << (s.reproducible ? "" : "  (off the reproducible path)")
       << (s.finished ? "  finished" : "") << "\n";
+    if (s.contested[0] != '\0') o << "        CONTESTED: " << s.contested << "\n";
     if (s.waiting_for[0] != '\0') {
       o << "        waiting for " << s.waiting_for;
       if (row.missing) o << " (" << row.missing << " senders missing)";
@@ -127,6 +128,7 @@ std::string StatusBoard::Render(double now_s) const {
                   w.version, w.batches, w.timeouts, now_s - seen.last_s,
                   w.waiting_for[0] ? w.waiting_for : "-");
     o << line;
+    if (w.contested[0] != '\0') o << "        CONTESTED: " << w.contested << "\n";
   }
   return o.str();
 }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "process/process.h"
 #include "sim/layout.h"
 #include "transport/convert.h"
 
@@ -16,16 +17,30 @@ constexpr dds_duration_t kMatchTimeout = DDS_SECS(10);
 // this settle time the first slot-0 state is often lost to one of them.
 constexpr dds_duration_t kMatchSettle = DDS_MSECS(300);
 
+// Under run.on_contested STOP, after a Take: the samples are back with DDS before the throw.
+void StopIfContested(const transport::ContestLedger& contests) {
+  if (const std::string why = contests.StopBecause(); !why.empty()) {
+    throw process::ExitError(process::kExitContested, why + " (run.on_contested STOP)");
+  }
+}
+
+// Records `stream` contested and says so once.
+void Contest(transport::ContestLedger* contests, const transport::Stream& stream) {
+  if (!contests->MarkContested(stream)) return;
+  spdlog::error("contested stream {}: {}", stream.Text(), contests->Describe(stream));
+}
+
 }  // namespace
 
 DdsStateLink::DdsStateLink(const transport::RunSession& session, const std::string& run,
                            const sim::SimParams& params, const transport::RunDims& dims, int group,
-                           int uav, process::OnceLog* logged)
+                           int uav, process::OnceLog* logged, transport::ContestLedger* contests)
     : params_(params),
       dims_(dims),
       group_(group),
       uav_(uav),
       logged_(logged),
+      contests_(contests),
       publisher_(session.participant(), transport::GroupPartition(run, group)),
       subscriber_(session.participant(), transport::GroupPartition(run, group)),
       reader_(subscriber_),
@@ -54,8 +69,14 @@ void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state
                     "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
       return;
     }
-    if (owner_.Check(s.uav, info.publication_handle, reader_.handle()) ==
-        transport::Ownership::kImpostor) {
+    const transport::Stream stream{"UavState", group_, s.uav};
+    const transport::Ownership owner =
+        owner_.Check(s.uav, info.publication_handle, reader_.handle());
+    if (owner == transport::Ownership::kTakeover) contests_->OwnerChanged(stream);
+    const bool impostor = owner == transport::Ownership::kImpostor;
+    contests_->Count(stream, reader_.handle(), info.publication_handle, !impostor);
+    if (impostor) {
+      if (contests_->SecondWriter(stream)) Contest(contests_, stream);
       logged_->Warn("state impostor " + std::to_string(s.uav),
                     "dropped UavState for uav " + std::to_string(s.uav) +
                         " from a second writer while the first is there");
@@ -63,6 +84,7 @@ void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state
     }
     on_state(PeerState{static_cast<int>(s.uav), s.episode, s.slot, s.positions._buffer});
   });
+  StopIfContested(*contests_);
 }
 
 void DdsStateLink::WaitForData(std::int64_t timeout_ns) { reader_.WaitForData(timeout_ns); }
@@ -78,13 +100,15 @@ void DdsStateLink::WaitForPeers(std::uint32_t peers) {
 
 DdsLearnerLink::DdsLearnerLink(const transport::RunSession& session, const config::RunConfig& cfg,
                                const transport::RunDims& dims, const std::string& run, int group,
-                               int uav, process::OnceLog* logged)
+                               int uav, process::OnceLog* logged,
+                               transport::ContestLedger* contests)
     : cfg_(cfg),
       dims_(dims),
       run_(run),
       group_(group),
       uav_(uav),
       logged_(logged),
+      contests_(contests),
       process_id_(transport::ProcessId("worker")),
       run_info_reader_(session.subscriber()),
       weights_subscriber_(session.participant(), transport::UavPartition(run, uav)),
@@ -101,7 +125,15 @@ LearnerInfo DdsLearnerLink::LearnerOf(const uavmec_RunInfo& info) {
 // worker may follow once its own is gone.
 void DdsLearnerLink::TakeLearners(
     const std::function<void(std::uint64_t, const LearnerInfo&)>& on_learner) {
-  run_info_reader_.Take([&](const uavmec_RunInfo& info, const dds_sample_info_t&) {
+  run_info_reader_.Take([&](const uavmec_RunInfo& info, const dds_sample_info_t& sample) {
+    const transport::Stream stream{"RunInfo"};
+    const auto [first, fresh] = first_run_info_.try_emplace(info.incarnation, info);
+    const bool forged = !fresh && !transport::SameRunInfo(first->second, info);
+    contests_->Count(stream, run_info_reader_.handle(), sample.publication_handle, !forged);
+    if (forged) {
+      Contest(contests_, stream);
+      return;
+    }
     if (announced_.count(info.incarnation)) return;
     std::string why;
     if (info.protocol_version != uavmec_kProtocolVersion) {
@@ -125,6 +157,7 @@ void DdsLearnerLink::TakeLearners(
     announced_.insert(info.incarnation);
     on_learner(info.incarnation, LearnerOf(info));
   });
+  StopIfContested(*contests_);
 }
 
 // Each sample is validated in full before anything held is touched.
@@ -140,17 +173,25 @@ void DdsLearnerLink::TakeWeights(
                     "dropped PolicyWeights v" + std::to_string(w.version) + ": " + check.message());
       return;
     }
-    if (w.incarnation == followed &&
-        weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle()) ==
-            transport::Ownership::kImpostor) {
-      logged_->Warn("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
-                                            " from a second writer claiming the learner " +
-                                            transport::IncarnationText(w.incarnation) +
-                                            " while its own writer is there");
-      return;
+    if (w.incarnation == followed) {
+      const transport::Stream stream{"PolicyWeights", -1, uav_};
+      const transport::Ownership owner =
+          weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle());
+      if (owner == transport::Ownership::kTakeover) contests_->OwnerChanged(stream);
+      const bool impostor = owner == transport::Ownership::kImpostor;
+      contests_->Count(stream, weights_reader_.handle(), info.publication_handle, !impostor);
+      if (impostor) {
+        if (contests_->SecondWriter(stream)) Contest(contests_, stream);
+        logged_->Warn("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
+                                              " from a second writer claiming the learner " +
+                                              transport::IncarnationText(w.incarnation) +
+                                              " while its own writer is there");
+        return;
+      }
     }
     on_weights(w.incarnation, transport::ToWeights(w));
   });
+  StopIfContested(*contests_);
 }
 
 void DdsLearnerLink::WaitForWeights(std::int64_t timeout_ns) {
@@ -189,6 +230,7 @@ void DdsLearnerLink::PublishStatus(const WorkerReport& r) {
   s.batches = static_cast<std::uint32_t>(r.batches);
   s.incarnation = r.incarnation;
   transport::CopyString(s.waiting_for, sizeof s.waiting_for, r.waiting_for);
+  transport::CopyString(s.contested, sizeof s.contested, contests_->ContestedList());
   status_writer_.Write(s);
 }
 

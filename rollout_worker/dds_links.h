@@ -1,10 +1,13 @@
 // The rollout worker's two ports over DDS (worker.h's StateLink and LearnerLink): every inbound
 // sample validated against the run's dimensions and taken only from the writer that owns its
-// stream (transport/ownership.h), so the batch loop sees only what it may use.
+// stream (transport/ownership.h), so the batch loop sees only what it may use. A stream with two
+// writers at once is recorded in the worker's ContestLedger (transport/contest.h); under
+// run.on_contested STOP the link then throws ExitError(kExitContested) naming both writers.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 
@@ -13,6 +16,7 @@
 #include "rollout_worker/learner_link.h"
 #include "rollout_worker/position_exchange.h"
 #include "sim/params.h"
+#include "transport/contest.h"
 #include "transport/endpoint.h"
 #include "transport/ownership.h"
 #include "transport/run_member.h"
@@ -29,7 +33,7 @@ class DdsStateLink : public StateLink {
   // states of other worlds never reach this process.
   DdsStateLink(const transport::RunSession& session, const std::string& run,
                const sim::SimParams& params, const transport::RunDims& dims, int group, int uav,
-               process::OnceLog* logged);
+               process::OnceLog* logged, transport::ContestLedger* contests);
   void Send(std::uint32_t episode, std::uint32_t slot,
             const std::vector<double>& positions) override;
   void Receive(const std::function<void(const PeerState&)>& on_state) override;
@@ -44,9 +48,10 @@ class DdsStateLink : public StateLink {
   const sim::SimParams params_;
   const transport::RunDims dims_;
   const int group_, uav_;
-  process::OnceLog* logged_;          // the worker's, outlives the link
-  transport::Publisher publisher_;    // in GroupPartition
-  transport::Subscriber subscriber_;  // in GroupPartition
+  process::OnceLog* logged_;            // the worker's, outlives the link
+  transport::ContestLedger* contests_;  // the worker's, outlives the link
+  transport::Publisher publisher_;      // in GroupPartition
+  transport::Subscriber subscriber_;    // in GroupPartition
   transport::Reader<uavmec_UavState> reader_;
   transport::WriterOwnership<std::uint32_t> owner_;  // by peer uav
   transport::Writer<uavmec_UavState> writer_;
@@ -60,7 +65,7 @@ class DdsLearnerLink : public LearnerLink {
   // accepted only if it agrees with it (transport::ConfigMismatch) and with `dims`.
   DdsLearnerLink(const transport::RunSession& session, const config::RunConfig& cfg,
                  const transport::RunDims& dims, const std::string& run, int group, int uav,
-                 process::OnceLog* logged);
+                 process::OnceLog* logged, transport::ContestLedger* contests);
 
   void TakeLearners(
       const std::function<void(std::uint64_t, const LearnerInfo&)>& on_learner) override;
@@ -89,7 +94,8 @@ class DdsLearnerLink : public LearnerLink {
   const transport::RunDims dims_;
   const std::string run_;
   const int group_, uav_;
-  process::OnceLog* logged_;  // the worker's, outlives the link
+  process::OnceLog* logged_;            // the worker's, outlives the link
+  transport::ContestLedger* contests_;  // the worker's, outlives the link
   const std::string process_id_;
   transport::Reader<uavmec_RunInfo> run_info_reader_;
   transport::Subscriber weights_subscriber_;  // in this UAV's UavPartition
@@ -99,6 +105,8 @@ class DdsLearnerLink : public LearnerLink {
   transport::Writer<uavmec_WorkerStatus> status_writer_;
   transport::LearnerWatch watch_;
   std::set<std::uint64_t> announced_;  // incarnations handed to the worker
+  // The first RunInfo heard of each incarnation: another with other contents is a forgery of one.
+  std::map<std::uint64_t, uavmec_RunInfo> first_run_info_;
   std::int64_t weights_taken_ = 0;
 };
 

@@ -19,9 +19,11 @@ int RunWorker(const WorkerOptions& o) {
   spdlog::info("uavmec_worker: uav {} group {} run '{}' domain {}", o.uav, o.group, o.join.run,
                o.join.domain);
   const auto info = transport::WaitForRunInfo(
-      session, o.join.run, o.join.domain, o.join.learner_timeout_s, [&](const uavmec_RunInfo& i) {
+      session, o.join.run, o.join.domain, o.join.learner_timeout_s,
+      [&](const uavmec_RunInfo& i) {
         return transport::ConfigMismatch(transport::WithLearnersChoices(cfg, i), i);
-      });
+      },
+      cfg.run().on_contested() == config::Run::STOP);
   cfg = transport::WithLearnersChoices(cfg, *info);
   if (o.uav < 0 || static_cast<std::uint32_t>(o.uav) >= info->num_uavs) {
     throw ExitError(kExitConfigMismatch, "--uav " + std::to_string(o.uav) + " is not below the " +
@@ -42,10 +44,13 @@ int RunWorker(const WorkerOptions& o) {
                info->replicas, info->groups);
 
   process::OnceLog logged;
+  const config::RunConfig learners = transport::LearnerConfig(*info);
+  transport::ContestLedger contests(learners.run().on_contested() == config::Run::STOP,
+                                    learners.run().contest_grace_s());
   const sim::SimParams params = config::ToSimParams(cfg);
   const transport::RunDims dims = transport::RunDims::FromRunInfo(*info);
-  DdsLearnerLink learner(session, cfg, dims, o.join.run, o.group, o.uav, &logged);
-  DdsStateLink peers(session, o.join.run, params, dims, o.group, o.uav, &logged);
+  DdsLearnerLink learner(session, cfg, dims, o.join.run, o.group, o.uav, &logged, &contests);
+  DdsStateLink peers(session, o.join.run, params, dims, o.group, o.uav, &logged, &contests);
 
   WorkerSetup setup;
   setup.uav = o.uav;
@@ -53,7 +58,7 @@ int RunWorker(const WorkerOptions& o) {
   setup.actor_kind = static_cast<rl::ActorKind>(info->actor_kind);
   setup.learner_incarnation = info->incarnation;
   setup.learner = DdsLearnerLink::LearnerOf(*info);
-  setup.stall_timeout_s = transport::LearnerConfig(*info).run().stall_timeout_s();
+  setup.stall_timeout_s = learners.run().stall_timeout_s();
   setup.max_batches = o.max_batches;
   setup.quiet = o.quiet;
   Worker worker(setup, cfg, &learner, &peers);

@@ -1,6 +1,7 @@
 // uavmec_worker: the rollout worker of one UAV of one world (group), fed with weights by the
 // learner over DDS. Exit codes: 0 done (learner finished, --max-batches, or a signal), 2 error,
-// 3 config mismatch with the learner, 4 no learner at the start, 5 stalled (run.stall_timeout_s).
+// 3 config mismatch with the learner, 4 no learner at the start, 5 stalled (run.stall_timeout_s),
+// 7 a contested stream (run.on_contested STOP).
 #include "process/cli.h"
 #include "rollout_worker/run_worker.h"
 #include "transport/join_cli.h"

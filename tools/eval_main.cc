@@ -1,8 +1,10 @@
 // uavmec_eval: evaluates a policy on whole in-process worlds and writes the report, the trace and
 // the trajectory plot.
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "config/config.h"
 #include "eval/evaluator.h"
@@ -15,6 +17,25 @@
 #include "rl/rollout.h"
 
 namespace {
+
+// The streams its run's learner recorded as contested (learner_summary.json beside the
+// checkpoint), comma-separated; "" when none, or when there is no readable summary (a checkpoint
+// copied elsewhere says nothing either way).
+std::string ContestedWhileTrained(const std::string& checkpoint_path) {
+  const auto summary =
+      std::filesystem::path(checkpoint_path).parent_path() / "learner_summary.json";
+  std::ifstream in(summary);
+  if (!in) return "";
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  std::string streams;
+  if (j.is_discarded() || !j.contains("contested") || !j["contested"].is_array()) return "";
+  for (const auto& c : j["contested"]) {
+    if (c.contains("stream") && c["stream"].is_string()) {
+      streams += (streams.empty() ? "" : ", ") + c["stream"].get<std::string>();
+    }
+  }
+  return streams;
+}
 
 int Run(int argc, char** argv) {
   CLI::App app{"uavmec_eval: evaluate a policy on the UAV-assisted MEC scenario"};
@@ -94,6 +115,7 @@ int Run(int argc, char** argv) {
   meta.checkpoint = checkpoint_path;
   meta.seed = seed;
   meta.config_hash = uavmec::config::ConfigHash(config);
+  if (!checkpoint_path.empty()) meta.contested = ContestedWhileTrained(checkpoint_path);
   std::cout << uavmec::eval::ReportTable(result, meta);
   if (!out_path.empty()) {
     std::ofstream out(out_path);

@@ -313,6 +313,8 @@ RunConfig RolloutPart(const RunConfig& c) {
   r.mutable_run()->clear_name();
   r.mutable_run()->clear_checkpoint_every_updates();
   r.mutable_run()->clear_stall_timeout_s();
+  r.mutable_run()->clear_on_contested();
+  r.mutable_run()->clear_contest_grace_s();
   return r;
 }
 
@@ -328,6 +330,11 @@ std::string RolloutMismatch(const RunConfig& mine, std::uint64_t learners_hash,
                             const RunConfig* learners, const std::string& unreadable) {
   if (RolloutConfigHash(mine) == learners_hash) return "";
   if (!learners) return "the learner's config text does not parse here (" + unreadable + ")";
+  // A hash that its own text does not give was not computed by a learner of any build.
+  if (RolloutConfigHash(*learners) != learners_hash) {
+    return "the RunInfo's config hash does not match its own config text (a forged or corrupted "
+           "RunInfo)";
+  }
   const std::string diff = ConfigDifference(RolloutPart(mine), RolloutPart(*learners));
   return diff.empty() ? "hashes differ but no field does (a different build of config.proto?)"
                       : diff;

@@ -86,6 +86,7 @@ std::string ReportJson(const EvalResult& result, const ReportMeta& meta) {
   char hash[24];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(meta.config_hash));
   j.Key("config_hash").Str(hash);
+  if (!meta.contested.empty()) j.Key("contested").Str(meta.contested);
   j.Key("episodes").Int(static_cast<long long>(result.episodes.size()));
   j.Key("total");
   WriteSummaries(j, result, -1);
@@ -102,6 +103,11 @@ std::string ReportTable(const EvalResult& result, const ReportMeta& meta) {
       buf, sizeof buf, "policy %s, %zu episodes, seed %llu (mean +- 95%% CI half-width)\n",
       meta.policy.c_str(), result.episodes.size(), static_cast<unsigned long long>(meta.seed));
   out += buf;
+  if (!meta.contested.empty()) {
+    out += "CONTESTED: " + meta.contested +
+           " had two writers at once while this policy was trained (run.on_contested FLAG): the "
+           "result may rest on a stranger's samples; see its learner_summary.json\n";
+  }
   std::snprintf(buf, sizeof buf, "%-17s", "metric");
   out += buf;
   for (int u = 0; u < result.num_uavs; ++u) {

@@ -21,6 +21,9 @@ struct ReportMeta {
   std::string checkpoint;  // empty for heuristic policies
   std::uint64_t seed = 0;
   std::uint64_t config_hash = 0;
+  // The streams that had two writers at once while the checkpoint was trained (its run's
+  // learner_summary.json "contested"), comma-separated; "" when none or unknown.
+  std::string contested;
 };
 
 // The metric names, in report order.

@@ -15,6 +15,9 @@ inline constexpr int kExitConfigMismatch = 3;  // RunInfo disagrees with this pr
 inline constexpr int kExitLearnerGone = 4;     // no RunInfo within --learner-timeout at the start
 inline constexpr int kExitStalled = 5;         // no progress for run.stall_timeout_s
 inline constexpr int kExitAnotherLearner = 6;  // the learner: another one is running this run
+// A stream the process reads had two writers at once and run.on_contested is STOP
+// (transport/contest.h).
+inline constexpr int kExitContested = 7;
 // CLI11 exits 105-110 for bad flags and 0 for --help; ProcessMain maps a parse error to
 // kExitError so that every bad command line gives the same code.
 

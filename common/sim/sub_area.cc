@@ -8,6 +8,17 @@
 #include "sim/physics.h"
 
 namespace uavmec::sim {
+
+ObservationRange ObservationBounds(const SimParams& params) {
+  ObservationRange r;
+  r.lo.assign(params.ObsDim(), 0.0f);
+  r.hi.assign(params.ObsDim(), 1.0f);
+  // (cos, sin) of the direction to each shown SD, then to each shown UAV.
+  const int sds = params.observed_sds, uavs = params.observed_uavs;
+  for (int k = 0; k < sds; ++k) r.lo[3 + 7 * k] = r.lo[3 + 7 * k + 1] = -1.0f;
+  for (int j = 0; j < uavs; ++j) r.lo[3 + 7 * sds + 3 * j] = r.lo[3 + 7 * sds + 3 * j + 1] = -1.0f;
+  return r;
+}
 namespace {
 constexpr double kSqrt2 = 1.41421356237309504880;
 

@@ -29,6 +29,14 @@ namespace uavmec::sim {
 // SimParams::weights.
 enum RewardTerm { kOff = 0, kNum, kRes, kMove, kComp, kU2u, kNumRewardTerms };
 
+// The range of each observation component the simulator can produce (docs/model.md section 5):
+// the position in the cell, the time, and each SD's and UAV's distance and counts in [0, 1]; the
+// directions (cos, sin) in [-1, 1]. Receivers refuse an observation outside them.
+struct ObservationRange {
+  std::vector<float> lo, hi;  // SimParams::ObsDim() each
+};
+ObservationRange ObservationBounds(const SimParams& params);
+
 // One connected SD in one slot, in allocation-slot order.
 struct ConnectedSd {
   int sd = 0;  // global index into Layout::sds

@@ -105,10 +105,10 @@ class Writer {
   // Throws DdsError (e.g. INCONSISTENT_POLICY for a contradictory QoS).
   explicit Writer(const Publisher& publisher, const Qos& qos = TopicTraits<T>::WriterQos())
       : topic_(internal::CreateTopic<T>(internal::ParticipantOf(publisher.handle()))),
-        writer_(CheckEndpoint(
-            dds_create_writer(publisher.handle(), topic_.handle(), qos.get(), nullptr),
-            std::string("dds_create_writer(") + TopicTraits<T>::kName + ")", "writing",
-            TopicTraits<T>::kName)),
+        writer_(CheckEndpoint(dds_create_writer(publisher.handle(), topic_.handle(),
+                                                AnnouncingThisProcess(qos).get(), nullptr),
+                              std::string("dds_create_writer(") + TopicTraits<T>::kName + ")",
+                              "writing", TopicTraits<T>::kName)),
         write_what_(std::string("dds_write(") + TopicTraits<T>::kName + ")") {}
 
   // Publishes `sample` (serialised before returning, so storage bound with BindSequence may go
@@ -139,6 +139,12 @@ class Writer {
   }
 
   dds_entity_t handle() const { return writer_.handle(); }
+  // The handle a reader's dds_sample_info_t.publication_handle names this writer by.
+  dds_instance_handle_t instance_handle() const {
+    dds_instance_handle_t ih = 0;
+    Check(dds_get_instance_handle(writer_.handle(), &ih), "dds_get_instance_handle");
+    return ih;
+  }
 
  private:
   Entity topic_;  // declared first: deleted after the writer

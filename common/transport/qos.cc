@@ -4,10 +4,20 @@
 #include <stdexcept>
 #include <string>
 
+#include "transport/contest.h"
+
 namespace uavmec::transport {
 
 Qos::Qos() : qos_(dds_create_qos()) {
   if (qos_ == nullptr) throw std::bad_alloc();
+}
+
+Qos AnnouncingThisProcess(const Qos& base) {
+  static const std::string name = ThisProcessName();
+  Qos q;
+  dds_copy_qos(q.get(), base.get());
+  dds_qset_userdata(q.get(), name.data(), name.size());
+  return q;
 }
 
 Qos::~Qos() {
@@ -119,7 +129,13 @@ Qos UavStateWriterQos(dds_duration_t deadline) { return UavState(deadline, kUavS
 Qos UavStateReaderQos(dds_duration_t deadline) { return UavState(deadline, kUavStateReaderDepth); }
 
 Qos RunInfoWriterQos() { return LatestValueWriter(); }
-Qos RunInfoReaderQos() { return LatestValueReader(); }
+Qos RunInfoReaderQos() {
+  // RunInfo has no key, so every writer's sample lands in one instance: with keep-last 1 a
+  // stranger's would replace the learner's before it is taken, and the contest go unseen.
+  Qos q = LatestValueReader();
+  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, kRunInfoReaderDepth);
+  return q;
+}
 
 Qos StatusWriterQos() { return Status(); }
 Qos StatusReaderQos() { return Status(); }

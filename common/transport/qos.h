@@ -28,6 +28,10 @@ class Qos {
   dds_qos_t* qos_;
 };
 
+// `base` with this process's name (transport::ThisProcessName) as USER_DATA: every writer of the
+// project carries it, so that a reader can name who wrote a contested stream (contest.h).
+Qos AnnouncingThisProcess(const Qos& base);
+
 // Automatic liveliness lease on the topics whose writers' death matters (Trajectory, UavState,
 // status): a killed process is seen after ~0.3 s instead of the 7-10 s participant lease.
 inline constexpr dds_duration_t kLivelinessLease = DDS_SECS(1);
@@ -52,6 +56,10 @@ inline constexpr int32_t kUavStateDepth = 2;
 inline constexpr int32_t kUavStateReaderDepth = 8;
 // A peer whose UavState is older than this raises requested_deadline_missed on the reader.
 inline constexpr dds_duration_t kUavStateDeadline = DDS_SECS(1);
+
+// RunInfo readers keep a few samples of the one (keyless) instance, so that a second writer's
+// sample is seen beside the learner's (contest.h).
+inline constexpr int32_t kRunInfoReaderDepth = 8;
 
 // Reliable, keep-last kTrajectoryWriterDepth, automatic liveliness kLivelinessLease.
 Qos TrajectoryWriterQos();

@@ -7,11 +7,13 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <optional>
 #include <set>
 
 #include "base/clock.h"
 #include "config/config.h"
+#include "transport/contest.h"
 #include "transport/sequence.h"
 #include "transport/validate.h"
 
@@ -34,10 +36,15 @@ config::RunConfig LoadJoinConfig(const JoinOptions& join) {
 
 std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
                                                int domain, double timeout_s,
-                                               const RunInfoFilter& filter) {
+                                               const RunInfoFilter& filter,
+                                               bool stop_on_contested) {
   Reader<uavmec_RunInfo> reader(session.subscriber());
   auto info = std::make_unique<uavmec_RunInfo>();
   bool got = false;
+  // The first sample heard of each incarnation, to tell a forgery of one (contest.h).
+  std::map<uint64_t, std::unique_ptr<uavmec_RunInfo>> first;
+  ContestLedger contests(stop_on_contested);
+  const Stream stream{"RunInfo"};
   std::string refusal;
   int64_t refused_ns = 0;
   std::set<std::string> logged;
@@ -45,7 +52,15 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
   while (!got) {
     process::ThrowIfStopped();
     // RunInfo has no sequences (its strings are inline arrays), so a plain copy owns everything.
-    reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
+    reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t& sample) {
+      auto& seen = first[s.incarnation];
+      if (!seen) seen = std::make_unique<uavmec_RunInfo>(s);
+      const bool forged = !SameRunInfo(*seen, s);
+      contests.Count(stream, reader.handle(), sample.publication_handle, !forged);
+      if (forged && contests.MarkContested(stream)) {
+        spdlog::error("contested stream RunInfo: two samples claim learner incarnation {}: {}",
+                      IncarnationText(s.incarnation), contests.Describe(stream));
+      }
       if (got) return;
       std::string why;
       if (s.protocol_version != uavmec_kProtocolVersion) {
@@ -68,6 +83,9 @@ std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const 
         spdlog::warn("passing over a RunInfo from {}: {}", std::string(s.learner_id), why);
       }
     });
+    if (const std::string why = contests.StopBecause(); !why.empty()) {
+      throw process::ExitError(process::kExitContested, why + " (run.on_contested STOP)");
+    }
     if (got) break;
     // The real learner's RunInfo comes with the same discovery as a stranger's: a refusal that
     // nothing better followed within the grace is the answer.
@@ -98,6 +116,22 @@ config::RunConfig WithLearnersChoices(const config::RunConfig& mine, const uavme
   c.mutable_run()->set_sync(info.sync_mode);
   c.mutable_run()->set_sync_lag(static_cast<int>(info.sync_lag));
   return c;
+}
+
+bool SameRunInfo(const uavmec_RunInfo& a, const uavmec_RunInfo& b) {
+  const auto same_text = [](const char* x, const char* y, size_t n) {
+    return std::strncmp(x, y, n) == 0;
+  };
+  return same_text(a.run_id, b.run_id, sizeof a.run_id) &&
+         a.protocol_version == b.protocol_version && a.config_hash == b.config_hash &&
+         a.num_uavs == b.num_uavs && a.obs_dim == b.obs_dim && a.flight_dim == b.flight_dim &&
+         a.alloc_dim == b.alloc_dim && a.slots == b.slots && a.replicas == b.replicas &&
+         a.groups == b.groups && a.sync_mode == b.sync_mode && a.sync_lag == b.sync_lag &&
+         a.actor_kind == b.actor_kind && a.flight_params == b.flight_params &&
+         a.alloc_params == b.alloc_params && a.incarnation == b.incarnation &&
+         same_text(a.learner_id, b.learner_id, sizeof a.learner_id) &&
+         a.resumed_version == b.resumed_version &&
+         same_text(a.config_text, b.config_text, sizeof a.config_text);
 }
 
 config::RunConfig LearnerConfig(const uavmec_RunInfo& info) {

@@ -44,16 +44,23 @@ using RunInfoFilter = std::function<std::string(const uavmec_RunInfo&)>;
 // so that a stranger's sample cannot end this process while the real learner's is on its way.
 // Throws ExitError: kExitConfigMismatch naming the refusal when no RunInfo that will do followed
 // it within 2 s (or `timeout_s` ran out after one), kExitLearnerGone when none at all came within
-// `timeout_s`; Stopped on a signal.
+// `timeout_s`; Stopped on a signal. Two samples that claim one learner incarnation with other
+// contents are a contest (contest.h): with `stop_on_contested` it throws
+// ExitError(kExitContested) naming both writers, else it warns and lets `filter` choose.
 std::unique_ptr<uavmec_RunInfo> WaitForRunInfo(const RunSession& session, const std::string& run,
                                                int domain, double timeout_s,
-                                               const RunInfoFilter& filter = nullptr);
+                                               const RunInfoFilter& filter = nullptr,
+                                               bool stop_on_contested = true);
 
 // "" if `mine` has the learner's rollout config hash (config::RolloutConfigHash: learner-only
 // fields do not count), else "config mismatch with the learner: <first differing field>".
 std::string ConfigMismatch(const config::RunConfig& mine, const uavmec_RunInfo& info);
 // Throws ExitError(kExitConfigMismatch) with ConfigMismatch's message unless it is "".
 void CheckSameConfig(const config::RunConfig& mine, const uavmec_RunInfo& info);
+
+// Whether two RunInfo samples say the same in every field: a second one that claims an
+// incarnation already heard with other contents is a forgery of one of them (contest.h).
+bool SameRunInfo(const uavmec_RunInfo& a, const uavmec_RunInfo& b);
 
 // The learner config inside a RunInfo (its config_text); throws config::ConfigError.
 config::RunConfig LearnerConfig(const uavmec_RunInfo& info);

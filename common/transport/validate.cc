@@ -81,7 +81,8 @@ SampleCheck CheckRunInfo(const uavmec_RunInfo& info) {
 // any sender's rounding while still refusing what is not an allocation.
 constexpr double kSimplexTolerance = 1e-3;
 
-SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims) {
+SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims,
+                            const ObservationBounds& bounds) {
   SampleCheck c;
   c.Below("uav", t.uav, dims.num_uavs)
       .Equal("replicas", t.replicas, dims.replicas)
@@ -118,6 +119,9 @@ SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims) {
 #define UAVMEC_CHECK_EPISODE_VALUES(index, wire) c.Finite(#wire, t.wire);
   UAVMEC_TRAJECTORY_EPISODE_FIELDS(UAVMEC_CHECK_EPISODE_VALUES)
 #undef UAVMEC_CHECK_EPISODE_VALUES
+  if (bounds.lo.size() == t.obs_dim) {
+    c.WithinRows("obs", t.obs, bounds.lo, bounds.hi, kObservationTolerance);
+  }
   return c;
 }
 
@@ -161,7 +165,8 @@ SampleCheck CheckPolicyWeights(const uavmec_PolicyWeights& w, const RunDims& dim
   return c;
 }
 
-SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dims) {
+SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dims,
+                               const ObservationBounds& bounds) {
   SampleCheck c;
   c.Below("uav", e.uav, dims.num_uavs)
       .Equal("obs_dim", e.obs_dim, dims.obs_dim)
@@ -178,6 +183,9 @@ SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dim
       .Finite("a2", e.a2)
       .Within("a1", e.a1, -1.0, 1.0)
       .Simplex("a2", e.a2, e.alloc_dim, kSimplexTolerance);
+  if (bounds.lo.size() == e.obs_dim) {
+    c.WithinRows("obs", e.obs, bounds.lo, bounds.hi, kObservationTolerance);
+  }
   return c;
 }
 

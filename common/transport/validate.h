@@ -13,7 +13,9 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
+#include "sim/sub_area.h"
 #include "transport/sequence.h"
 #include "uavmec.h"
 
@@ -116,6 +118,24 @@ class SampleCheck {
     }
     return *this;
   }
+  // Rows of `lo.size()` elements, element k of each row in [lo[k] - tolerance, hi[k] + tolerance].
+  template <typename Seq>
+  SampleCheck& WithinRows(std::string_view field, const Seq& seq, const std::vector<float>& lo,
+                          const std::vector<float>& hi, double tolerance) {
+    if (!ok() || lo.empty()) return *this;
+    const auto view = View(seq);
+    const size_t width = lo.size();
+    for (size_t i = 0; i < view.size; ++i) {
+      const size_t k = i % width;
+      if (!(view[i] >= lo[k] - tolerance && view[i] <= hi[k] + tolerance)) {
+        return Fail(RejectCause::kRange, field,
+                    "row " + std::to_string(i / width) + " component " + std::to_string(k) +
+                        " is " + std::to_string(view[i]) + ", outside [" + std::to_string(lo[k]) +
+                        ", " + std::to_string(hi[k]) + "]");
+      }
+    }
+    return *this;
+  }
   template <typename Seq>
   SampleCheck& Flags(std::string_view field, const Seq& seq) {
     if (!ok()) return *this;
@@ -154,9 +174,19 @@ struct RunDims {
 // (kMaxUavs, kMaxObsDim, ..., slots x replicas <= kMaxSteps).
 SampleCheck CheckRunInfo(const uavmec_RunInfo& info);
 
+// What the simulator can produce in each observation component (sim::ObservationBounds, the
+// model's section 5); empty: not checked. An observation a sender could not have made is refused
+// with RejectCause::kRange.
+using ObservationBounds = sim::ObservationRange;
+// Float32 rounding of a feature computed in double stays inside its bound; this much more leaves
+// room for another build's arithmetic and still refuses what the model cannot produce.
+inline constexpr double kObservationTolerance = 1e-4;
+
 // Trajectory: uav < num_uavs; replicas, dims and steps = replicas x slots as in `dims`; every
-// sequence of the length its dims imply; floats finite; done flags 0/1.
-SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims);
+// sequence of the length its dims imply; floats finite; done flags 0/1; each observation inside
+// `bounds`.
+SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims,
+                            const ObservationBounds& bounds = {});
 
 // PolicyWeights: uav < num_uavs; actor_kind as RunInfo's; each shape has >= 2 widths, starts at
 // obs_dim and ends at flight_dim / alloc_dim; exactly RunInfo's parameter counts, finite;
@@ -165,8 +195,9 @@ SampleCheck CheckTrajectory(const uavmec_Trajectory& t, const RunDims& dims);
 SampleCheck CheckPolicyWeights(const uavmec_PolicyWeights& w, const RunDims& dims);
 
 // ExpertSamples: uav < num_uavs; dims as in `dims`; 1 <= count <= kMaxSteps; lengths count x dim;
-// finite.
-SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dims);
+// finite; each observation inside `bounds`.
+SampleCheck CheckExpertSamples(const uavmec_ExpertSamples& e, const RunDims& dims,
+                               const ObservationBounds& bounds = {});
 
 // UavState: uav < num_uavs; replicas as in `dims`; slot <= slots; positions 2 x replicas, finite.
 SampleCheck CheckUavState(const uavmec_UavState& s, const RunDims& dims);

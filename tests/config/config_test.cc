@@ -590,8 +590,10 @@ TEST(ConfigComparison, RolloutMismatchIsEmptyForTheLearnersHashAndNamesTheFieldO
   EXPECT_EQ(RolloutMismatch(mine, RolloutConfigHash(learners), &learners),
             "scenario.slots is 20 here, " + std::to_string(learners.scenario().slots()) +
                 " at the learner");
+  // A hash its own text does not give: no learner computed it.
   EXPECT_EQ(RolloutMismatch(learners, RolloutConfigHash(learners) ^ 1, &learners),
-            "hashes differ but no field does (a different build of config.proto?)");
+            "the RunInfo's config hash does not match its own config text (a forged or corrupted "
+            "RunInfo)");
   EXPECT_EQ(RolloutMismatch(mine, RolloutConfigHash(learners), nullptr, "line 3: junk"),
             "the learner's config text does not parse here (line 3: junk)");
 }

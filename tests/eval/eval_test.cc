@@ -53,7 +53,7 @@ TEST(Report, JsonAndTableCarryEachUavsAndTheTotalFigures) {
     return s;
   };
   r.episodes = {{stats(3, 6, 10, 2), stats(1, 1, 4, 1)}, {stats(5, 5, 12, 3), stats(0, 0, 6, 0)}};
-  const ReportMeta meta{"expert", "", 9, 0xabcdef};
+  const ReportMeta meta{"expert", "", 9, 0xabcdef, ""};
   const json j = json::parse(ReportJson(r, meta));
   EXPECT_EQ(j["policy"], "expert");
   EXPECT_EQ(j["seed"], 9);
@@ -85,6 +85,25 @@ TEST(Report, JsonAndTableCarryEachUavsAndTheTotalFigures) {
   EXPECT_EQ(otok, (std::vector<std::string>{"offloads", "4", "+-", "12.7", "0.5", "+-", "6.35",
                                             "4.5", "+-", "6.35"}))
       << table;
+}
+
+// A policy trained on contested streams says so, in the table's second line and in the JSON; one
+// that was not says nothing of it.
+TEST(Report, APolicyTrainedOnContestedStreamsSaysSo) {
+  EvalResult r;
+  r.num_uavs = 1;
+  r.episodes = {{sim::EpisodeStats{}}};
+  ReportMeta meta{"ppo v3", "run/latest.ckpt", 1, 1, ""};
+  EXPECT_FALSE(json::parse(ReportJson(r, meta)).contains("contested"));
+  EXPECT_EQ(ReportTable(r, meta).find("CONTESTED"), std::string::npos);
+  meta.contested = "Trajectory group 0 uav 1, RunInfo";
+  EXPECT_EQ(json::parse(ReportJson(r, meta))["contested"], "Trajectory group 0 uav 1, RunInfo");
+  std::istringstream lines(ReportTable(r, meta));
+  std::string first, second;
+  std::getline(lines, first);
+  std::getline(lines, second);
+  EXPECT_EQ(second.rfind("CONTESTED: Trajectory group 0 uav 1, RunInfo had two writers", 0), 0u)
+      << second;
 }
 
 TEST(Evaluate, ExpertServesMoreThanRandomOnTheSameTasks) {

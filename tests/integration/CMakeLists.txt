@@ -69,6 +69,15 @@ target_compile_definitions(fault_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURC
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(fault_test uavmec_learner uavmec_worker uavmec_expert)
 
+# A stranger on the run's domain writing where the processes read (transport/contest.h): both
+# run.on_contested policies, the stranger speaking first and second, a forged RunInfo.
+uavmec_add_test(contest_test SOURCES contest_test.cc
+                LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
+                TIMEOUT 300 COST 30)
+target_compile_definitions(contest_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(contest_test uavmec_learner uavmec_worker)
+
 # DDS Security (docs/security.md): a PKI per test from deploy/security/make_pki.sh, the processes
 # on loopback.xml + secure.xml, outsiders played by uavmec_security_peer. The runs (a secure run
 # against a plain one, outsiders, a worker's identity, a tshark capture that needs root) test

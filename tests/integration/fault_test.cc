@@ -1,12 +1,11 @@
 // Faults, tried as an operator and as an outsider would: the learner killed -9 and resumed (in a
 // loop), a second learner on the same run, a learner that stalls or freezes past the DDS lease, a
-// peer whose positions arrive late, and a stranger in the run's partition publishing valid-shaped
-// trajectories and weights. The real processes over real DDS, on the loopback profile.
+// peer whose positions arrive late. (A stranger in the run's partition: contest_test.cc.) The real
+// processes over real DDS, on the loopback profile.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -16,11 +15,6 @@
 #include "config/config.h"
 #include "fixture.h"
 #include "rl/checkpoint_io.h"
-#include "rl/trajectory.h"
-#include "transport/convert.h"
-#include "transport/endpoint.h"
-#include "transport/entity.h"
-#include "transport/sequence.h"
 
 namespace uavmec {
 namespace {
@@ -207,123 +201,6 @@ TEST_F(Integration, FallbackPositionsAreReportedAsLeavingTheReproduciblePath) {
   ASSERT_NE(column, names.end()) << header;
   ASSERT_EQ(values.size(), names.size()) << last;
   EXPECT_NE(values[column - names.begin()], "0") << last;
-}
-
-// The run's RunInfo as a stranger in the partition sees it.
-std::unique_ptr<uavmec_RunInfo> ReadRunInfo(const transport::RunSession& session) {
-  transport::Reader<uavmec_RunInfo> reader(session.subscriber());
-  auto info = std::make_unique<uavmec_RunInfo>();
-  bool got = false;
-  WaitFor(
-      [&] {
-        reader.Take([&](const uavmec_RunInfo& s, const dds_sample_info_t&) {
-          std::memcpy(info.get(), &s, sizeof s);
-          got = true;
-        });
-        return got;
-      },
-      30s);
-  return got ? std::move(info) : nullptr;
-}
-
-// A stranger that joins the run's partition once it is under way and publishes, over and over:
-// valid-shaped trajectories for every (group, uav) and for the batches the learner needs next,
-// PolicyWeights for every uav that are of the wrong size, or of the right size but garbage
-// claiming the real learner's incarnation and the next version, and UavStates outside the area.
-// None of it is trained on or played: the run ends with the weights of the clean run of the seed
-// (the in-process driver's, which the clean DDS run equals), and the learner counts impostors.
-TEST_F(Integration, StrangerInThePartitionCannotSteerASyncRun) {
-  // 200 versions: a shorter run (it was 20) could finish, on a loaded machine, before the
-  // stranger's first weights had matched any worker, and prove nothing about them.
-  const std::string cfg_path = Config("episodes: 800 seed: 11");
-  const config::RunConfig cfg = config::LoadConfigFile(cfg_path);
-  const sim::SimParams p = config::ToSimParams(cfg);
-  auto learner = Learner(cfg_path, "ppo");
-  auto workers = Workers(cfg_path);
-  ASSERT_TRUE(WaitFor([&] { return MetricsRows() >= 2; }, 60s)) << learner->Log();
-
-  transport::RunSession stranger(run_, domain_);
-  const auto info = ReadRunInfo(stranger);
-  ASSERT_NE(info, nullptr);
-  transport::Writer<uavmec_Trajectory> trajectories(stranger.publisher());
-  // A stranger who knows the protocol writes where the workers read: each UAV's weights in its
-  // UAV's partition, the states in group 0's.
-  std::deque<transport::Publisher> uav_publishers;
-  std::vector<transport::Writer<uavmec_PolicyWeights>> weights;
-  for (int u = 0; u < p.num_uavs; ++u) {
-    uav_publishers.emplace_back(stranger.participant(), transport::UavPartition(run_, u));
-    weights.emplace_back(uav_publishers.back());
-  }
-  const transport::Publisher group0(stranger.participant(), transport::GroupPartition(run_, 0));
-  transport::Writer<uavmec_UavState> states(group0);
-  // A trajectory that passes every content check (finite, simplex allocations, 0/1 done flags).
-  rl::Trajectory fake;
-  static_cast<rl::StepDims&>(fake) = {p.ObsDim(), rl::kFlightDim, p.AllocDim()};
-  fake.replicas = 4;
-  fake.slots = p.slots;
-  fake.Resize();
-  std::fill(fake.alloc.begin(), fake.alloc.end(), 1.0f / static_cast<float>(p.AllocDim()));
-  std::fill(fake.reward.begin(), fake.reward.end(), 1000.0f);
-  for (int r = 0; r < fake.replicas; ++r) fake.done[(p.slots - 1) * fake.replicas + r] = 1;
-  std::vector<float> wrong_size(17, 0.5f), garbage_flight(info->flight_params, 3.0f),
-      garbage_alloc(info->alloc_params, -3.0f), mean(p.ObsDim(), 0.0f), var(p.ObsDim(), 1.0f);
-  std::uint32_t seq = 0;
-  int rounds = 0;
-  while (!learner->Wait(std::chrono::milliseconds(0)).has_value() && rounds < 400) {
-    const std::int64_t batch = std::max(0, MetricsRows());
-    for (int u = 0; u < p.num_uavs; ++u) {
-      for (std::int64_t b = batch; b < batch + 2; ++b) {
-        fake.uav = u;
-        fake.group = 0;
-        fake.policy_version = b;
-        fake.first_episode = rl::BatchFirstEpisode(b, 1, 0, 0, 4);
-        fake.fragment_seq = seq++;
-        transport::TrajectoryScratch keep;
-        uavmec_Trajectory s;
-        transport::BindTrajectory(fake, run_, &keep, &s);
-        trajectories.Write(s);
-      }
-      for (int kind = 0; kind < 2; ++kind) {
-        uavmec_PolicyWeights w;
-        std::memset(&w, 0, sizeof w);
-        w.uav = static_cast<std::uint32_t>(u);
-        w.incarnation = info->incarnation;
-        w.version = static_cast<std::uint32_t>(batch + 1);
-        w.actor_kind = info->actor_kind;
-        std::vector<std::uint32_t> flight_shape = {info->obs_dim, 32, 32, info->flight_dim},
-                                   alloc_shape = {info->obs_dim, 32, 32, info->alloc_dim};
-        transport::BindSequence(&w.flight_shape, flight_shape, uavmec_kMaxLayerDims, "s");
-        transport::BindSequence(&w.alloc_shape, alloc_shape, uavmec_kMaxLayerDims, "s");
-        transport::BindSequence(&w.flight_params, kind == 0 ? wrong_size : garbage_flight,
-                                uavmec_kMaxActorParams, "f");
-        transport::BindSequence(&w.alloc_params, kind == 0 ? wrong_size : garbage_alloc,
-                                uavmec_kMaxActorParams, "a");
-        transport::BindSequence(&w.obs_mean, mean, uavmec_kMaxObsDim, "m");
-        transport::BindSequence(&w.obs_var, var, uavmec_kMaxObsDim, "v");
-        weights[u].Write(w);
-      }
-      std::vector<double> far(8, 1e6);
-      uavmec_UavState st;
-      transport::BindUavState(
-          0, u, static_cast<std::uint32_t>(rl::BatchFirstEpisode(batch, 1, 0, 0, 4)), 0, far, &st);
-      states.Write(st);
-    }
-    ++rounds;
-    std::this_thread::sleep_for(100ms);
-  }
-  ExpectExit(*learner, 0, 90s, "learner");
-  for (auto& w : workers) ExpectExit(*w, 0, 20s, "worker");
-  const auto s = Summary();
-  EXPECT_GT(s["drops"].value("impostor", 0), 0) << s.dump();
-  EXPECT_TRUE(s["reproducible"].get<bool>()) << s.dump();
-  for (auto& w : workers) {
-    EXPECT_TRUE(Contains(w->Log(), "dropped PolicyWeights")) << w->Log();
-  }
-  Process inprocess({Bin("uavmec_learner"), "--inprocess", "--quiet", "--config", cfg_path,
-                     "--algo", "ppo", "--out", dir() + "/inprocess"},
-                    dir() + "/inprocess.log");
-  ExpectExit(inprocess, 0, 60s, "in-process learner");
-  EXPECT_EQ(WeightsHash(dir() + "/run/latest.ckpt"), WeightsHash(dir() + "/inprocess/latest.ckpt"));
 }
 
 }  // namespace

@@ -255,6 +255,30 @@ TEST(StatusBoard, AWaitingLearnerShowsHowManySendersAreMissing) {
   EXPECT_NE(t.find("waiting for batch 3\n"), std::string::npos) << t;
 }
 
+// A stream with two writers shows under the process that reads it, and only there.
+TEST(StatusBoard, AContestedStreamShowsUnderTheProcessThatReadsIt) {
+  uavmec_LearnerStatus s = Learner(480);
+  std::strcpy(s.contested, "Trajectory group 0 uav 2");
+  uavmec_WorkerStatus w = Worker("worker@h2:20", 0, 1);
+  std::strcpy(w.contested, "UavState group 0 uav 3");
+  StatusBoard board;
+  board.OnLearner(s, 10.0);
+  board.OnWorker(w, 10.0);
+  board.OnWorker(Worker("worker@h3:31", 0, 2), 10.0);
+  const std::string t = board.Render(10.5);
+  EXPECT_NE(t.find("CONTESTED: Trajectory group 0 uav 2\n"), std::string::npos) << t;
+  // Right under its worker's row (h2, uav 1), before the next worker's (h3, uav 2), which has none.
+  const auto h2 = t.find(" h2 "), h3 = t.find(" h3 ");
+  const auto contested = t.find("CONTESTED: UavState group 0 uav 3\n");
+  ASSERT_NE(contested, std::string::npos) << t;
+  EXPECT_LT(h2, contested) << t;
+  EXPECT_LT(contested, h3) << t;
+  EXPECT_NE(h3, std::string::npos) << t;
+  EXPECT_EQ(t.find("CONTESTED", contested + 1), std::string::npos) << t;
+  EXPECT_EQ(ToJson(s)["contested"], "Trajectory group 0 uav 2");
+  EXPECT_EQ(ToJson(w)["contested"], "UavState group 0 uav 3");
+}
+
 TEST(StatusBoard, HostOfProcessId) {
   EXPECT_EQ(HostOf("worker@vm-3:1234"), "vm-3");
   EXPECT_EQ(HostOf("learner@a:b:1"), "a:b");

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "config/config.h"
+#include "process/process.h"
+#include "transport/convert.h"
 #include "transport/qos.h"
 #include "transport/sequence.h"
 
@@ -40,6 +42,7 @@ class DdsLinks : public ::testing::Test {
     dims_.replicas = 1;
   }
   process::OnceLog logged_;
+  transport::ContestLedger contests_;  // run.on_contested STOP
   std::string run_;
   int domain_ = 0;
   config::RunConfig cfg_;
@@ -55,9 +58,9 @@ std::vector<double> CentreOf(const sim::SimParams& p, int uav) {
 
 TEST_F(DdsLinks, AWorkerOfGroupOneReceivesNoStateOfGroupZero) {
   transport::RunSession a(run_, domain_), b(run_, domain_), c(run_, domain_);
-  DdsStateLink g0u0(a, run_, params_, dims_, 0, 0, &logged_);
-  DdsStateLink g0u1(b, run_, params_, dims_, 0, 1, &logged_);
-  DdsStateLink g1u0(c, run_, params_, dims_, 1, 0, &logged_);
+  DdsStateLink g0u0(a, run_, params_, dims_, 0, 0, &logged_, &contests_);
+  DdsStateLink g0u1(b, run_, params_, dims_, 0, 1, &logged_, &contests_);
+  DdsStateLink g1u0(c, run_, params_, dims_, 1, 0, &logged_, &contests_);
   g0u0.WaitForPeers(1);
   g0u1.WaitForPeers(1);
   constexpr int kSent = 5;
@@ -82,10 +85,60 @@ TEST_F(DdsLinks, AWorkerOfGroupOneReceivesNoStateOfGroupZero) {
   EXPECT_EQ(g0u0.samples_taken(), kSent);
 }
 
+// A second writer of a peer's state while the peer's own is there: under STOP the link throws
+// exit 7 naming both writers (the peer's first, with what each sent), under FLAG it records the
+// stream and goes on with the peer's states alone.
+TEST_F(DdsLinks, ASecondWriterOfAPeersStateIsAContest) {
+  for (const bool stop : {true, false}) {
+    transport::ContestLedger contests(stop);
+    transport::RunSession a(run_, domain_), b(run_, domain_), c(run_, domain_);
+    DdsStateLink g0u0(a, run_, params_, dims_, 0, 0, &logged_, &contests);
+    DdsStateLink g0u1(b, run_, params_, dims_, 0, 1, &logged_, &contests_);
+    const transport::Publisher group0(c.participant(), transport::GroupPartition(run_, 0));
+    transport::Writer<uavmec_UavState> stranger(group0);
+    g0u0.WaitForPeers(1);
+    ASSERT_TRUE(stranger.WaitForMatch(DDS_SECS(10), 2));  // both workers' readers
+    std::this_thread::sleep_for(300ms);
+    g0u1.Send(7, 0, CentreOf(params_, 1));
+    std::this_thread::sleep_for(100ms);
+    uavmec_UavState forged;
+    const std::vector<double> centre = CentreOf(params_, 1);  // bound, not copied
+    transport::BindUavState(0, 1, 7, 1, centre, &forged);
+    stranger.Write(forged);
+    std::string stopped;
+    int states = 0;
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (!contests.any() && std::chrono::steady_clock::now() < deadline) {
+      g0u0.WaitForData(50'000'000);
+      try {
+        g0u0.Receive([&](const PeerState&) { ++states; });
+      } catch (const process::ExitError& e) {
+        EXPECT_EQ(e.code(), process::kExitContested);
+        stopped = e.what();
+      }
+    }
+    ASSERT_TRUE(contests.any()) << "the second writer was not seen";
+    EXPECT_EQ(states, 1) << "only the peer's own state is used";
+    EXPECT_EQ(contests.ContestedList(), "UavState group 0 uav 1");
+    const auto writers = contests.WritersOf(transport::Stream{"UavState", 0, 1});
+    ASSERT_EQ(writers.size(), 2u);
+    EXPECT_EQ(writers[0].used, 1);
+    EXPECT_EQ(writers[1].used, 0);
+    EXPECT_NE(writers[0].name.participant, writers[1].name.participant);
+    if (stop) {
+      EXPECT_NE(stopped.find("contested: UavState group 0 uav 1 has 2 writers: "),
+                std::string::npos)
+          << stopped;
+    } else {
+      EXPECT_EQ(stopped, "") << "FLAG does not stop";
+    }
+  }
+}
+
 TEST_F(DdsLinks, AWorkerOfUavTwoReceivesNoWeightsOfUavZero) {
   transport::RunSession learner(run_, domain_), w0(run_, domain_), w2(run_, domain_);
-  DdsLearnerLink uav0(w0, cfg_, dims_, run_, 0, 0, &logged_);
-  DdsLearnerLink uav2(w2, cfg_, dims_, run_, 0, 2, &logged_);
+  DdsLearnerLink uav0(w0, cfg_, dims_, run_, 0, 0, &logged_, &contests_);
+  DdsLearnerLink uav2(w2, cfg_, dims_, run_, 0, 2, &logged_, &contests_);
   // The learner's side, as the DDS feed has it: one publisher per UAV partition.
   std::deque<transport::Publisher> publishers;
   std::vector<transport::Writer<uavmec_PolicyWeights>> writers;

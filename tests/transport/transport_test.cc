@@ -26,6 +26,7 @@
 
 #include "test_util.h"
 #include "transport/check.h"
+#include "transport/contest.h"
 #include "transport/endpoint.h"
 #include "transport/entity.h"
 #include "transport/ownership.h"
@@ -232,8 +233,11 @@ TEST_F(TransportTest, ARefusedRunInfoLeavesTheGraceForTheRealLearners) {
   std::snprintf(info->run_id, sizeof(info->run_id), "%s", run.c_str());
   RunSession stranger(run, TestDomain()), learner(run, TestDomain()), worker(run, TestDomain());
   Writer<uavmec_RunInfo> stranger_writer(stranger.publisher()), writer(learner.publisher());
-  std::snprintf(info->learner_id, sizeof(info->learner_id), "%s", "stranger");
-  stranger_writer.Write(*info);
+  // Another incarnation: a stranger's RunInfo of the same one would be a contest (below).
+  auto strangers = std::make_unique<uavmec_RunInfo>(*info);
+  std::snprintf(strangers->learner_id, sizeof(strangers->learner_id), "%s", "stranger");
+  strangers->incarnation = info->incarnation + 1;
+  stranger_writer.Write(*strangers);
   std::thread later([&] {
     std::this_thread::sleep_for(std::chrono::seconds(1));
     auto real = std::make_unique<uavmec_RunInfo>(*info);
@@ -251,6 +255,85 @@ TEST_F(TransportTest, ARefusedRunInfoLeavesTheGraceForTheRealLearners) {
   later.join();
   ASSERT_NE(got, nullptr);
   EXPECT_STREQ(got->learner_id, "real");
+}
+
+// Two RunInfo samples that claim one learner incarnation with other contents (a stranger copied
+// the learner's and changed its config hash): the wait names the contest instead of refusing a
+// "config mismatch"; under FLAG it goes on and the filter chooses.
+TEST_F(TransportTest, AForgedRunInfoOfTheSameIncarnationIsAContest) {
+  auto info = std::make_unique<uavmec_RunInfo>(testing::ValidRunInfo());
+  const std::string run = RunName("_forged");
+  std::snprintf(info->run_id, sizeof(info->run_id), "%s", run.c_str());
+  RunSession stranger(run, TestDomain()), learner(run, TestDomain()), worker(run, TestDomain());
+  Writer<uavmec_RunInfo> forger(stranger.publisher()), writer(learner.publisher());
+  auto forged = std::make_unique<uavmec_RunInfo>(*info);
+  forged->config_hash ^= 1;
+  forger.Write(*forged);
+  writer.Write(*info);
+  const auto real_only = [&](const uavmec_RunInfo& i) {
+    return i.config_hash == info->config_hash ? "" : "config mismatch";
+  };
+  try {
+    WaitForRunInfo(worker, run, TestDomain(), 10.0, real_only, true);
+    ADD_FAILURE() << "the wait took a RunInfo of a contested incarnation";
+  } catch (const process::ExitError& e) {
+    EXPECT_EQ(e.code(), process::kExitContested);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("RunInfo has 2 writers"), std::string::npos) << what;
+    EXPECT_NE(what.find(ThisProcessName()), std::string::npos) << what;
+  }
+  const auto got = WaitForRunInfo(worker, run, TestDomain(), 10.0, real_only, false);
+  ASSERT_NE(got, nullptr);
+  EXPECT_EQ(got->config_hash, info->config_hash);
+}
+
+// The ledger's words, by hand: writers in the order first heard, what each sent and what was
+// used; the policy decides whether it is a reason to stop.
+TEST(ContestLedgerTest, NamesBothWritersWithWhatEachSentAndWhatWasUsed) {
+  const Stream traj{"Trajectory", 0, 2}, state{"UavState", 1, 0};
+  ContestLedger stop(true), flag(false);
+  for (ContestLedger* l : {&stop, &flag}) {
+    // Reader 0 matches nothing: the writers are unknown, as a writer gone before it was named.
+    l->Count(traj, 0, 7, true);
+    l->Count(traj, 0, 7, true);
+    l->Count(traj, 0, 3, false);
+    l->Count(state, 0, 3, true);
+    EXPECT_FALSE(l->any());
+    EXPECT_EQ(l->StopBecause(), "");
+    EXPECT_TRUE(l->MarkContested(traj));
+    EXPECT_FALSE(l->MarkContested(traj));
+  }
+  const std::string described =
+      "Trajectory group 0 uav 2 has 2 writers: an unknown writer (sent 2, used 2) and an unknown "
+      "writer (sent 1, used 0)";
+  EXPECT_EQ(stop.Describe(traj), described);
+  EXPECT_EQ(stop.StopBecause(), "contested: " + described);
+  EXPECT_EQ(flag.StopBecause(), "");
+  EXPECT_EQ(flag.DescribeAll(), "contested: " + described);
+  EXPECT_EQ(stop.ContestedList(), "Trajectory group 0 uav 2");
+  EXPECT_TRUE(stop.MarkContested(Stream{"PolicyWeights"}, "a second learner"));
+  EXPECT_EQ(stop.ContestedList(), "Trajectory group 0 uav 2, PolicyWeights");
+  EXPECT_EQ(stop.Describe(Stream{"PolicyWeights"}), "PolicyWeights: a second learner");
+  const auto writers = stop.WritersOf(traj);
+  ASSERT_EQ(writers.size(), 2u);
+  EXPECT_EQ(writers[0].sent, 2);  // handle 7, heard first although 3 < 7
+  EXPECT_EQ(writers[1].used, 0);
+}
+
+// A writer of this project is named by its participant's GUID and the process it announces.
+TEST_F(TransportTest, AReaderNamesEachWriterByParticipantAndProcess) {
+  const std::string run = RunName();
+  RunSession a(run, TestDomain()), b(run, TestDomain()), reader_side(run, TestDomain());
+  Writer<uavmec_LearnerStatus> wa(a.publisher()), wb(b.publisher());
+  Reader<uavmec_LearnerStatus> reader(reader_side.subscriber());
+  ASSERT_TRUE(reader.WaitForMatch(kMatchTimeout, 2));
+  const WriterName na = NameWriter(reader.handle(), wa.instance_handle());
+  const WriterName nb = NameWriter(reader.handle(), wb.instance_handle());
+  EXPECT_EQ(na.participant.size(), 32u);
+  EXPECT_NE(na.participant, nb.participant);
+  EXPECT_EQ(na.process, ThisProcessName());
+  EXPECT_EQ(na.Text(), ThisProcessName() + " (participant " + na.participant + ")");
+  EXPECT_EQ(NameWriter(reader.handle(), 12345).Text(), "an unknown writer");
 }
 
 TEST_F(TransportTest, StatusRoundTrips) {

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -92,6 +93,29 @@ TEST(ValidateTest, TrajectoryRangeChecks) {
   c = CheckTrajectory(flags.sample, SmallDims());
   EXPECT_EQ(c.cause(), RejectCause::kRange);
   EXPECT_TRUE(Mentions(c, "done")) << c.message();
+}
+
+// Each observation component inside what the model can produce (bounds by hand for obs_dim 5:
+// component 1 a direction in [-1, 1], the others in [0, 1]), with kObservationTolerance of slack.
+TEST(ValidateTest, TrajectoryObservationsOutsideTheModelsRangeAreRefused) {
+  const ObservationBounds bounds{{0, -1, 0, 0, 0}, {1, 1, 1, 1, 1}};
+  TrajectoryData data(SmallDims());
+  EXPECT_TRUE(CheckTrajectory(data.sample, SmallDims()).ok()) << "no bounds: not checked";
+  std::fill(data.obs.begin(), data.obs.end(), 0.5f);
+  data.obs[1] = -1.0f;     // a direction may be negative
+  data.obs[4] = 1.00005f;  // inside the tolerance
+  EXPECT_TRUE(CheckTrajectory(data.sample, SmallDims(), bounds).ok());
+  data.obs[5 + 2] = -0.25f;  // row 1, component 2: a distance
+  SampleCheck c = CheckTrajectory(data.sample, SmallDims(), bounds);
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "row 1 component 2 is -0.25")) << c.message();
+  data.obs[5 + 2] = 0.5f;
+  data.obs[1] = -1.001f;  // past the tolerance
+  c = CheckTrajectory(data.sample, SmallDims(), bounds);
+  EXPECT_EQ(c.cause(), RejectCause::kRange);
+  EXPECT_TRUE(Mentions(c, "row 0 component 1")) << c.message();
+  data.obs[1] = 1e30f;
+  EXPECT_EQ(CheckTrajectory(data.sample, SmallDims(), bounds).cause(), RejectCause::kRange);
 }
 
 TEST(ValidateTest, NullBufferWithLengthIsRejected) {
