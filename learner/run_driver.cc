@@ -46,6 +46,7 @@ int RunDriver::Run(LearnerFeed& feed) {
   feed.Start(core_, resumed_version_);
   metrics_ = std::make_unique<rl::MetricsWriter>(
       o_.out_dir + "/metrics.csv", !o_.resume_dir.empty(), core_.algorithm().MetricNames());
+  floor_ = std::make_unique<FloorReport>(cfg, o_.threads);  // before the clock: not training
   start_ns_ = last_print_ns_ = last_progress_ns_ = last_wait_log_ns_ = MonotonicNs();
   start_episodes_ = core_.episodes();
   feed.Begin(core_);
@@ -104,11 +105,12 @@ void RunDriver::WriteRound(const std::vector<rl::UpdateStats>& stats, LearnerFee
   const rl::RoundMetrics m =
       rl::MakeRoundMetrics(core_, stats, (now - start_ns_) * 1e-9, start_episodes_);
   metrics_->Write(m);
+  floor_->AddRound(stats, m.update_s, m.wall_s);
   const bool done = core_.episodes() >= o_.config.run().episodes();
   if (core_.updates() % o_.config.run().checkpoint_every_updates() == 0 || done) Checkpoint();
   if (!o_.quiet && (done || (now - last_print_ns_) * 1e-9 >= kProgressEveryS)) {
-    std::printf("%s%s\n", rl::ProgressLine(m, o_.config.run().episodes()).c_str(),
-                feed.ProgressSuffix().c_str());
+    std::printf("%s%s%s\n", rl::ProgressLine(m, o_.config.run().episodes()).c_str(),
+                feed.ProgressSuffix().c_str(), done ? floor_->ProgressText().c_str() : "");
     std::fflush(stdout);
     last_print_ns_ = now;
   }
@@ -131,6 +133,7 @@ void RunDriver::WriteSummary(const LearnerFeed& feed, bool finished, bool stalle
   for (const auto& [cause, n] : core_.drops()) j.Key(cause.c_str()).Int(n);
   j.EndObject();
   feed.AddToSummary(&j);
+  if (floor_) floor_->AddToSummary(&j);
   j.EndObject();
   const std::string path = o_.out_dir + "/learner_summary.json";
   std::FILE* f = std::fopen(path.c_str(), "w");

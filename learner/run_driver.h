@@ -13,6 +13,7 @@
 #include <string>
 
 #include "eval/json.h"
+#include "learner/floor_report.h"
 #include "learner/options.h"
 #include "process/process.h"
 #include "rl/learner_core.h"
@@ -92,6 +93,7 @@ class RunDriver {
   const std::string ckpt_path_;
   rl::LearnerCore core_;
   std::unique_ptr<rl::MetricsWriter> metrics_;
+  std::unique_ptr<FloorReport> floor_;  // learner_summary.json's "floor"
   std::int64_t resumed_version_ = -1;
   std::int64_t start_ns_ = 0, last_print_ns_ = 0, last_progress_ns_ = 0, last_wait_log_ns_ = 0;
   std::int64_t start_episodes_ = 0;

@@ -51,7 +51,8 @@ endif()
 
 uavmec_add_test(monitor_test SOURCES monitor/monitor_test.cc LIBS uavmec_monitor_lib)
 uavmec_add_test(process_test SOURCES process/process_test.cc LIBS uavmec_process CLI11::CLI11)
-uavmec_add_test(learner_test SOURCES learner/fragment_sequence_test.cc LIBS uavmec_learner_lib)
+uavmec_add_test(learner_test SOURCES learner/fragment_sequence_test.cc learner/floor_report_test.cc
+                LIBS uavmec_learner_lib nlohmann_json::nlohmann_json)
 uavmec_add_test(rollout_worker_test SOURCES rollout_worker/position_exchange_test.cc
                                            rollout_worker/weights_follower_test.cc
                                            rollout_worker/batch_schedule_test.cc

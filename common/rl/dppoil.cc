@@ -87,6 +87,9 @@ void Dppoil::ShapeRewards(int agent_index, PpoAgent& agent, const TrainingProgre
   stats->Set("disc_agent_d", d.agent_d);
   stats->Set("intrinsic_reward", intrinsic);
   stats->Set("alpha", alpha);
+  // Not metrics columns: what the FLOP count needs to know of the discriminator's work.
+  stats->Set("disc_epochs", d.epochs);
+  stats->Set("disc_skip_checked", d.skip_checked ? 1.0 : 0.0);
 }
 
 std::vector<NetworkState> Dppoil::ExtraNetworks(int agent) const {

@@ -142,6 +142,8 @@ DiscriminatorFigures GailDiscriminator::Train(const Eigen::MatrixXf& raw_obs,
       ++steps;
     }
   }
+  out.epochs = static_cast<double>(steps) / parts;
+  out.skip_checked = g.skip_accuracy() < 1.0;
   if (steps > 0) {
     AverageOver({&out.loss, &out.accuracy, &out.expert_d, &out.agent_d}, steps);
   } else {

@@ -44,6 +44,10 @@ void StandardizeToScale(double scale, std::vector<double>* r);
 struct DiscriminatorFigures {
   double loss = 0, accuracy = 0, expert_d = 0, agent_d = 0;
   int steps_skipped = 0;  // 1 when the accuracy skip left this update without a step
+  // What ran, for the FLOP count (rl/flop_model.h): epochs of steps (gail.epochs, or 0 when
+  // skipped) and whether the skip check's forward of every pair ran (gail.skip_accuracy < 1).
+  double epochs = 0;
+  bool skip_checked = false;
 };
 
 class GailDiscriminator {

@@ -15,7 +15,9 @@
 #include <ctime>
 
 #include "config/config.h"
+#include "nn/gemm_rate.h"
 #include "rl/algorithm.h"
+#include "rl/flop_model.h"
 #include "rl/learner_core.h"
 #include "rl/replay.h"
 #include "rl/rollout.h"
@@ -25,40 +27,6 @@ namespace uavmec {
 namespace {
 
 double g_gemm_gflops = 0;  // measured once in main()
-
-double MeasureGemmGflops() {
-  Eigen::MatrixXf w = Eigen::MatrixXf::Random(64, 64), x = Eigen::MatrixXf::Random(64, 120),
-                  y(64, 120);
-  long reps = 0;
-  const auto start = std::chrono::steady_clock::now();
-  double elapsed = 0;
-  while (elapsed < 0.5) {
-    for (int i = 0; i < 1000; ++i) {
-      y.noalias() = w * x;
-      benchmark::DoNotOptimize(y.data());
-    }
-    reps += 1000;
-    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  }
-  return 2.0 * 64 * 64 * 120 * reps / elapsed * 1e-9;
-}
-
-double ForwardFlop(const std::vector<int>& sizes) {
-  double f = 0;
-  for (std::size_t l = 0; l + 1 < sizes.size(); ++l) f += 2.0 * sizes[l] * sizes[l + 1];
-  return f;
-}
-
-// Forward, weight gradients (one more forward's worth) and the deltas below every layer but the
-// first (no gradient is needed for the input).
-double ForwardBackwardFlop(const std::vector<int>& sizes) {
-  return 3.0 * ForwardFlop(sizes) - 2.0 * sizes[0] * sizes[1];
-}
-
-// Backpropagation to `rows` of the input alone, no weight gradients (Mlp::BackwardToInput).
-double BackwardToInputFlop(const std::vector<int>& sizes, int rows) {
-  return ForwardFlop(sizes) - 2.0 * (sizes[0] - rows) * sizes[1];
-}
 
 void ReportFlops(benchmark::State& state, double flop_per_item, double items) {
   const double total = flop_per_item * items;
@@ -83,7 +51,8 @@ void BM_ActorAct(benchmark::State& state) {
     benchmark::DoNotOptimize(a2.data());
   }
   state.SetItemsProcessed(state.iterations() * batch);
-  ReportFlops(state, ForwardFlop(actor.flight().sizes()) + ForwardFlop(actor.alloc().sizes()),
+  ReportFlops(state,
+              rl::ForwardFlop(actor.flight().sizes()) + rl::ForwardFlop(actor.alloc().sizes()),
               static_cast<double>(state.iterations()) * batch);
 }
 BENCHMARK(BM_ActorAct)->Arg(64)->Arg(256)->Unit(benchmark::kMicrosecond);
@@ -133,31 +102,14 @@ void BM_Update(benchmark::State& state) {
     for (int i = 0; i < count; ++i) task(i);
   };
   const int n = f.batch[0].agent_steps() * f.p.num_uavs;
+  std::vector<rl::UpdateStats> stats;
   for (auto _ : state) {
-    auto stats = algorithm->Update(round, serial);
+    stats = algorithm->Update(round, serial);
     benchmark::DoNotOptimize(stats);
   }
-  // FLOP per agent step: 10 epochs of forward + backward of flight, alloc and the critic, the
-  // value pre-pass; for DPPOIL the discriminator: expert + agent pairs forward + backward, the
-  // gradient penalty (input gradient and double backprop, ~5 forwards) and the reward pass; for
-  // MAPPO the centralised critic on the joint observation, one joint state per N agent steps.
-  const auto& c = f.cfg.network();
-  const int n_uavs = f.p.num_uavs;
-  const auto flight = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 2);
-  const auto alloc = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), f.p.AllocDim());
-  const auto critic = rl::LayerSizes(f.p.ObsDim(), c.hidden(), c.layers(), 1);
-  const auto joint =
-      rl::LayerSizes(n_uavs * f.p.ObsDim(), cfg.mappo().critic_hidden(), c.layers(), n_uavs);
-  const auto disc = rl::LayerSizes(f.p.ObsDim() + 2 + f.p.AllocDim(), c.hidden(), c.layers(), 1);
-  const int epochs = f.cfg.ppo().epochs();
-  double per_sample = epochs * (ForwardBackwardFlop(flight) + ForwardBackwardFlop(alloc));
-  if (kind == config::Run::MAPPO) {
-    per_sample += (epochs * ForwardBackwardFlop(joint) + ForwardFlop(joint)) / n_uavs;
-  } else {
-    per_sample += epochs * ForwardBackwardFlop(critic) + ForwardFlop(critic);
-  }
-  if (kind == config::Run::DPPOIL)
-    per_sample += 2.0 * ForwardBackwardFlop(disc) + 6.0 * ForwardFlop(disc);
+  // The library's FLOP model (rl/flop_model.h), the one every training run reports: with
+  // target-KL off every iteration runs every epoch, so the last round's count is each round's.
+  const double per_sample = rl::RoundFlop(cfg, layout, stats) / n;
   state.SetLabel(rl::AlgorithmName(kind));
   state.SetItemsProcessed(state.iterations() * n);
   state.counters["MFLOP_per_sample"] = per_sample * 1e-6;
@@ -185,27 +137,19 @@ void BM_OffPolicyUpdate(benchmark::State& state) {
     for (int i = 0; i < count; ++i) task(i);
   };
   algorithm->Update(round, serial);  // fills the replay
-  int steps = 0;
+  std::vector<rl::UpdateStats> stats;
   for (auto _ : state) {
-    auto stats = algorithm->Update(round, serial);
-    steps = static_cast<int>(stats[0].Get("gradient_steps"));
+    stats = algorithm->Update(round, serial);
     benchmark::DoNotOptimize(stats);
   }
-  // FLOP per minibatch sample and agent: the critic step (forward + backward), the target
-  // critic's and target actor's forwards, and the actor step (actor forward, critic forward and
-  // backward to the agent's action rows only, actor backward).
-  const auto& c = cfg.network();
-  const int n = f.p.num_uavs, od = f.p.ObsDim(), ad = 2 + f.p.AllocDim();
-  const int critic_in = kind == config::Run::MADDPG ? n * (od + ad) : od + ad;
-  const auto flight = rl::LayerSizes(od, c.hidden(), c.layers(), 2);
-  const auto alloc = rl::LayerSizes(od, c.hidden(), c.layers(), f.p.AllocDim());
-  const auto critic = rl::LayerSizes(critic_in, cfg.ddpg().hidden(), c.layers(), 1);
-  const double per_sample = ForwardBackwardFlop(critic) + 2 * ForwardFlop(critic) +
-                            BackwardToInputFlop(critic, ad) + ForwardBackwardFlop(flight) +
-                            ForwardBackwardFlop(alloc) + ForwardFlop(flight) + ForwardFlop(alloc);
+  // Every round takes the same gradient steps on a full-enough replay (rl/flop_model.h).
+  const int n = f.p.num_uavs;
+  const double steps = stats[0].Get("gradient_steps");
   const double samples =
       static_cast<double>(state.iterations()) * steps * n *
       (kind == config::Run::MADDPG ? cfg.ddpg().maddpg_minibatch() : cfg.ddpg().minibatch());
+  const double per_sample =
+      rl::RoundFlop(cfg, layout, stats) / (samples / static_cast<double>(state.iterations()));
   state.SetLabel(rl::AlgorithmName(kind));
   state.counters["gradient_steps_per_s"] = benchmark::Counter(
       static_cast<double>(state.iterations()) * steps * n, benchmark::Counter::kIsRate);
@@ -244,7 +188,7 @@ BENCHMARK(BM_ReplaySample)->Unit(benchmark::kMicrosecond);
 }  // namespace uavmec
 
 int main(int argc, char** argv) {
-  uavmec::g_gemm_gflops = uavmec::MeasureGemmGflops();
+  uavmec::g_gemm_gflops = uavmec::nn::MeasureGemmGflops(0.5);
   std::printf("GEMM floor (64x64 * 64x120, float, one core): %.1f GFLOP/s\n",
               uavmec::g_gemm_gflops);
   benchmark::Initialize(&argc, argv);

@@ -14,11 +14,13 @@
 #include <vector>
 
 #include "config/config.h"
+#include "eval/csv.h"
 #include "fixture.h"
 #include "learner/dds_learner.h"
 #include "learner/inprocess.h"
 #include "process.h"
 #include "rl/checkpoint_io.h"
+#include "rl/flop_model.h"
 
 namespace uavmec {
 namespace {
@@ -116,6 +118,41 @@ TEST_P(RunDriverTest, AStopCheckpointsAndAResumeEndsOnTheStraightRunsWeights) {
   EXPECT_EQ(r["resumed_version"], 2);
   EXPECT_EQ(r["version"], 4);
   EXPECT_EQ(WeightsHash(stopped + "/latest.ckpt"), WeightsHash(straight + "/latest.ckpt"));
+  for (auto& w : workers_) ExpectExit(*w, 0, 20s, "worker");
+}
+
+// learner_summary.json's floor: the FLOP of every round from the epochs each one ran (metrics.csv's
+// flight_epochs and alloc_epochs, means over the UAVs, each of the same samples), the updates'
+// seconds summed, the training wall time of the last row, and the fractions of them.
+TEST_P(RunDriverTest, TheSummarySaysHowCloseTheRunCameToItsFloor) {
+  const std::string cfg = Config("episodes: 16");
+  const std::string out = dir() + "/floor";
+  const learner::LearnerOptions o = Options(cfg, out);
+  ASSERT_EQ(Drive(o, {}, cfg), 0);
+  const auto f = Summary(out).at("floor");
+  const auto rows = eval::ReadCsvColumns(out + "/metrics.csv",
+                                         {"flight_epochs", "alloc_epochs", "update_s", "wall_s"});
+  const rl::AgentLayout layout = rl::AgentLayout::FromConfig(o.config);
+  double flop = 0, update_s = 0;
+  for (std::size_t r = 0; r < rows.at("wall_s").size(); ++r) {
+    rl::UpdateStats all;
+    all.samples = layout.num_uavs * layout.episodes_per_update() * layout.slots;
+    all.Set("flight_epochs", rows.at("flight_epochs")[r]);
+    all.Set("alloc_epochs", rows.at("alloc_epochs")[r]);
+    flop += rl::RoundFlop(o.config, layout, {all});
+    update_s += rows.at("update_s")[r];
+  }
+  EXPECT_EQ(f.at("rounds"), 4);
+  EXPECT_EQ(f.at("threads"), 1);
+  EXPECT_NEAR(f.at("flop").get<double>(), flop, 1e-9 * flop);
+  EXPECT_NEAR(f.at("update_s").get<double>(), update_s, 1e-5);
+  EXPECT_NEAR(f.at("train_wall_s").get<double>(), rows.at("wall_s").back(), 1e-3);
+  const double floor_s = f.at("flop").get<double>() / (f.at("gemm_gflops").get<double>() * 1e9);
+  EXPECT_GT(f.at("gemm_gflops").get<double>(), 0);
+  EXPECT_DOUBLE_EQ(f.at("floor_s").get<double>(), floor_s);
+  EXPECT_DOUBLE_EQ(f.at("update_fraction").get<double>(), floor_s / f.at("update_s").get<double>());
+  EXPECT_DOUBLE_EQ(f.at("wall_fraction").get<double>(),
+                   floor_s / f.at("train_wall_s").get<double>());
   for (auto& w : workers_) ExpectExit(*w, 0, 20s, "worker");
 }
 
