@@ -5,7 +5,9 @@
 # Trains every (method, seed) cell, seeds 1..K, in process (bit-identical to a sync run over DDS,
 # docs/architecture.md) or with --dds through deploy/run_local.sh; evaluates every learned policy,
 # and Random and the Expert, on the same tasks; then uavmec_compare writes into DIR fig3a/b/c.svg
-# and .png, results.md, results.json and claims.md (a verdict on each claim C1-C9).
+# and .png, results.md, results.json and claims.md (a verdict on each claim C1-C9). results.md
+# also says how close each cell and the whole job came to the arithmetic floor (the cells'
+# learner_summary.json; the job's floor is its FLOP over the GEMM rate times the cores).
 #   --episodes N   training episodes per cell (default 4000, docs/learning.md's budget: 15-20 min
 #                  for the five methods x 5 seeds here; 60000 is the paper's budget)
 #   --seeds K      seeds per learned method (default 5)
@@ -290,7 +292,7 @@ train_cell() {
 }
 
 per_episode() { awk -v t="$1" -v e="$2" 'BEGIN {print t / e}'; }  # per_episode SECONDS EPISODES
-n_cells=${#cells[@]} done_cells=0 next=0
+n_cells=${#cells[@]} done_cells=0 next=0 trained_now=0 train_start=$(date +%s)
 declare -A cell_start=() cell_first=()
 progress() {  # one line: cells done, each running cell's episodes, elapsed, ETA
   local pid m s dir now_e parts=""
@@ -325,6 +327,7 @@ while [ "$next" -lt "$n_cells" ] || [ ${#running[@]} -gt 0 ]; do
     first=0
     [ $dds = 1 ] || first=$(ckpt_episodes "$dir")
     train_cell "$m" "$s" "$first" &
+    trained_now=1
     running[$!]="$m $s"
     cell_start[$!]=$(date +%s)
     cell_first[$!]=$first
@@ -357,6 +360,12 @@ done
 [ $is_tty = 1 ] && [ "$n_cells" -gt 0 ] && printf '\r[%d/%d cells done] training finished in %s\033[K\n' \
   "$done_cells" "$n_cells" "$(fmt_time $(( $(date +%s) - start )))"
 
+# The job's training wall time for its floor fraction (results.md): this session's training phase
+# added to the sessions before it that trained cells.
+if [ $trained_now = 1 ]; then
+  prev=$(cat "$out/train_wall_s" 2>/dev/null || echo 0)
+  echo $(( prev + $(date +%s) - train_start )) > "$out/train_wall_s"
+fi
 # Random and the Expert on the same tasks: same config, same evaluation seed.
 for p in random expert; do
   [[ " ${methods[*]} " == *" $p "* ]] || continue
@@ -373,7 +382,8 @@ done
 echo "claims:"
 "$bin/uavmec_compare" --dir "$out" --methods "$(IFS=,; echo "${methods[*]}")" --seeds "$seeds" \
   --episodes "$episodes" --config "$config" --source-config "$source_config" \
-  --eval-episodes "$eval_episodes" --eval-seed "$eval_seed" | sed 's/^/  /'
+  --eval-episodes "$eval_episodes" --eval-seed "$eval_seed" \
+  --train-wall-s "$(cat "$out/train_wall_s" 2>/dev/null || echo 0)" --cores "$cores" | sed 's/^/  /'
 for f in fig3a fig3b fig3c; do
   rsvg-convert -b white -o "$out/$f.png" "$out/$f.svg"
 done

@@ -42,6 +42,38 @@ void ReadEvaluation(const std::string& path, bool with_ci95, CellFiles* cell) {
   }
 }
 
+// The figures of a cell's learner_summary.json "floor", if it has one: a missing summary or
+// section is an older cell (nothing read); a summary that does not parse is an error naming it.
+void ReadFloor(const std::string& path, CellFiles* cell) {
+  if (!std::ifstream(path)) return;
+  const json summary = ReadJson(path);
+  if (!summary.contains("floor")) return;
+  for (const char* key : {"flop", "gemm_gflops", "threads", "update_s", "train_wall_s", "floor_s",
+                          "update_fraction", "wall_fraction"}) {
+    const json& v = summary["floor"].value(key, json());
+    if (!v.is_null() && !v.is_number()) {
+      throw std::runtime_error(path + ": floor." + key + " is not a number");
+    }
+    cell->floor[key] = v.is_number() ? v.get<double>() : NAN;
+  }
+}
+
+// The per-cell floor figures as Cell::figures keys.
+constexpr const char* kFloorFigures[][2] = {{"flop", "train_flop"},
+                                            {"gemm_gflops", "gemm_gflops"},
+                                            {"threads", "learner_threads"},
+                                            {"update_s", "train_update_s"},
+                                            {"floor_s", "train_floor_s"},
+                                            {"update_fraction", "update_floor_fraction"},
+                                            {"wall_fraction", "wall_floor_fraction"}};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : (v[h - 1] + v[h]) / 2;
+}
+
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
@@ -250,6 +282,7 @@ MethodFiles ReadCells(const CompareJob& job, const std::string& method, const si
       throw std::runtime_error(dir + "/metrics.csv has no rows");
     ReadEvaluation(dir + "/report.json", false, &cell);
     cell.trace = ReadTrace(dir + "/trace.jsonl", layout);
+    ReadFloor(dir + "/learner_summary.json", &cell);
     m.cells.push_back(std::move(cell));
   }
   return m;
@@ -323,6 +356,13 @@ Comparison Aggregate(const CompareJob& job, const JobFiles& files) {
         cell.curve = BinCurve(episodes, ret, c.budget, c.bins);
         CurveFigures(cell.curve, episodes, ret, c.budget, &cell);
         cell.figures["train_wall_s"] = cell_files.metrics.at("wall_s").back();
+        ++c.floor.cells;
+        if (cell_files.floor.empty()) ++c.floor.cells_without;
+        for (const auto& [key, figure] : kFloorFigures) {
+          if (const auto it = cell_files.floor.find(key); it != cell_files.floor.end()) {
+            cell.figures[figure] = it->second;
+          }
+        }
       }
       m.cells.push_back(std::move(cell));
     }
@@ -350,6 +390,24 @@ Comparison Aggregate(const CompareJob& job, const JobFiles& files) {
       mean_curves[m.name] = m.curve.mean;
     }
     c.methods.push_back(std::move(m));
+  }
+
+  // The job's floor: every cell's FLOP over the median of their rates times the cores.
+  std::vector<double> rates;
+  for (const auto& m : c.methods) {
+    for (const auto& cell : m.cells) {
+      if (const auto it = cell.figures.find("train_flop"); it != cell.figures.end()) {
+        c.floor.flop += it->second;
+        rates.push_back(cell.figures.at("gemm_gflops"));
+      }
+    }
+  }
+  c.floor.gemm_gflops = Median(rates);
+  c.floor.cores = job.cores;
+  c.floor.train_wall_s = job.train_wall_s;
+  if (c.floor.cells > 0 && c.floor.cells_without == 0 && job.cores > 0) {
+    c.floor.floor_s = c.floor.flop / (c.floor.gemm_gflops * 1e9 * job.cores);
+    if (job.train_wall_s > 0) c.floor.fraction = c.floor.floor_s / job.train_wall_s;
   }
 
   // Fig. 3(c) shows DPPOIL's flights, from the seed of median return.
@@ -500,6 +558,89 @@ void WriteClaims(const CompareJob& job, const Comparison& c) {
   WriteText(job.dir + "/claims.md", md.str());
 }
 
+namespace {
+
+std::string Fixed(double v, const char* format) {
+  if (!std::isfinite(v)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+// results.md's floor section: a row per learned cell, then the job.
+void WriteFloorSection(const Comparison& c, std::ostringstream* out) {
+  if (c.floor.cells == 0) return;
+  std::ostringstream& md = *out;
+  md << "\nFloor fraction (learner_summary.json's `floor`): a cell's floor is its update FLOP "
+        "(the FLOP model of every update round, with the epochs target-KL early stopping ran) "
+        "over the 64x64 * 64x120 float GEMM rate its learner measured when it started, times "
+        "the learner's threads; the fractions are that floor over the time the updates took and "
+        "over the training wall time (a resumed cell counts its last session only).\n\n"
+        "| method | seed | TFLOP | GEMM GFLOP/s | threads | update (s) | training wall (s) | "
+        "floor (s) | floor / update | floor / wall |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& m : c.methods) {
+    if (IsBaseline(m.name)) continue;
+    for (const auto& cell : m.cells) {
+      auto get = [&cell](const char* figure) {
+        const auto it = cell.figures.find(figure);
+        return it == cell.figures.end() ? NAN : it->second;
+      };
+      md << "| " << ev::MethodLabel(m.name) << " | " << cell.seed << " | "
+         << Fixed(get("train_flop") * 1e-12, "%.3f") << " | " << Fixed(get("gemm_gflops"), "%.1f")
+         << " | " << Fixed(get("learner_threads"), "%.0f") << " | "
+         << Fixed(get("train_update_s"), "%.1f") << " | " << Fixed(get("train_wall_s"), "%.1f")
+         << " | " << Fixed(get("train_floor_s"), "%.1f") << " | "
+         << Fixed(get("update_floor_fraction"), "%.3f") << " | "
+         << Fixed(get("wall_floor_fraction"), "%.3f") << " |\n";
+    }
+  }
+  const JobFloor& f = c.floor;
+  md << "\nThe job: ";
+  if (f.cells_without > 0) {
+    md << f.cells_without << " of " << f.cells
+       << " cells have no floor figures (trained before the learner reported them), so the "
+          "job's floor is not known.\n";
+  } else if (!std::isfinite(f.floor_s)) {
+    md << Fixed(f.flop * 1e-12, "%.3f")
+       << " TFLOP; the cores were not given (`uavmec_compare --cores`), so the job's floor is "
+          "not known.\n";
+  } else {
+    md << Fixed(f.flop * 1e-12, "%.3f") << " TFLOP over the cells' median GEMM rate, "
+       << Fixed(f.gemm_gflops, "%.1f") << " GFLOP/s, times " << f.cores << " cores: a floor of "
+       << Fixed(f.floor_s, "%.1f") << " s";
+    if (std::isfinite(f.fraction)) {
+      md << ", against " << Fixed(f.train_wall_s, "%.0f")
+         << " s of training wall time (reproduce.sh's training phase): **"
+         << Fixed(f.fraction, "%.3f") << " of the floor**.\n";
+    } else {
+      md << "; the job's training wall time was not given (`uavmec_compare --train-wall-s`).\n";
+    }
+  }
+}
+
+void WriteFloorJson(const Comparison& c, ev::Json* j) {
+  const JobFloor& f = c.floor;
+  j->Key("floor").BeginObject().Key("flop").Number(f.flop);
+  j->Key("gemm_gflops").Number(f.gemm_gflops).Key("cores").Int(f.cores);
+  j->Key("floor_s").Number(f.floor_s).Key("train_wall_s").Number(f.train_wall_s);
+  j->Key("fraction").Number(f.fraction).Key("cells").Int(f.cells);
+  j->Key("cells_without").Int(f.cells_without).Key("per_cell").BeginArray();
+  for (const auto& m : c.methods) {
+    if (IsBaseline(m.name)) continue;
+    for (const auto& cell : m.cells) {
+      j->BeginObject().Key("method").Str(m.name).Key("seed").Int(cell.seed);
+      for (const auto& [key, figure] : kFloorFigures) {
+        const auto it = cell.figures.find(figure);
+        j->Key(key).Number(it == cell.figures.end() ? NAN : it->second);
+      }
+      j->Key("train_wall_s").Number(cell.figures.at("train_wall_s")).EndObject();
+    }
+  }
+  j->EndArray().EndObject();
+}
+
+}  // namespace
+
 void WriteResults(const CompareJob& job, const Comparison& c) {
   // results.md: two tables (the evaluation, then the training and the trace), a row per method.
   auto label_of = [](const std::string& column) {
@@ -529,6 +670,7 @@ void WriteResults(const CompareJob& job, const Comparison& c) {
       rmd << "\n";
     }
   }
+  WriteFloorSection(c, &rmd);
   rmd << "\nFigures: `fig3a` (learning curves), `fig3b` (mission figures), `fig3c` ("
       << ev::MethodLabel(c.methods[c.shown].name) << "'s trajectories); claims: `claims.md`.\n";
 
@@ -565,7 +707,9 @@ void WriteResults(const CompareJob& job, const Comparison& c) {
     }
     rj.EndObject().EndObject();
   }
-  rj.EndArray().Key("claims").BeginArray();
+  rj.EndArray();
+  WriteFloorJson(c, &rj);
+  rj.Key("claims").BeginArray();
   for (const auto& claim : c.claims) {
     rj.BeginObject().Key("id").Str(claim.id).Key("claim").Str(claim.statement);
     rj.Key("verdict").Str(claim.VerdictText()).EndObject();

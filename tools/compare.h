@@ -1,9 +1,10 @@
 // The comparison of methods behind uavmec_compare and deploy/reproduce.sh, in three steps that
 // meet only in plain structs: Read* loads the job folder (DIR/cells/M_sS: metrics.csv,
-// report.json, trace.jsonl; DIR/baselines/P: report.json, trace.jsonl), Aggregate turns it into
-// per-method statistics and the verdicts on the claims C1-C9 of common/eval/claims.h, and Write*
-// draws the paper's Fig. 3 (fig3a/b/c.svg) and writes results.md, results.json and claims.md.
-// Aggregate touches no file, so the statistics can be tested on figures made up in memory.
+// report.json, trace.jsonl, learner_summary.json; DIR/baselines/P: report.json, trace.jsonl),
+// Aggregate turns it into per-method statistics and the verdicts on the claims C1-C9 of
+// common/eval/claims.h, and Write* draws the paper's Fig. 3 (fig3a/b/c.svg) and writes results.md,
+// results.json and claims.md. Aggregate touches no file, so the statistics can be tested on figures
+// made up in memory.
 #pragma once
 
 #include <cmath>
@@ -28,6 +29,10 @@ struct CompareJob {
   int seeds = 5;
   std::int64_t episodes = 0, eval_episodes = 20;
   std::uint64_t eval_seed = 2026;
+  // The job's training wall time (reproduce.sh's training phase, summed over the sessions that
+  // trained cells) and the machine's cores, for the job's floor fraction; 0 where not known.
+  double train_wall_s = 0;
+  int cores = 0;
 };
 
 // Random and the Expert: one deterministic evaluation each, no seeds, no training.
@@ -57,6 +62,10 @@ struct CellFiles {
   // metrics.csv's episodes, return and wall_s columns (at least one row); empty for a baseline.
   std::map<std::string, std::vector<double>> metrics;
   TraceFigures trace;  // trace.jsonl
+  // learner_summary.json's "floor" (learner/floor_report.h): flop, gemm_gflops, threads,
+  // update_s, train_wall_s, floor_s, update_fraction, wall_fraction. Empty for a cell trained
+  // before runs reported it, or without a summary.
+  std::map<std::string, double> floor;
 };
 
 struct MethodFiles {
@@ -110,6 +119,14 @@ struct MethodResult {
   Curve curve;  // learned methods only
 };
 
+// The whole job against its floor: the cells' FLOP over the cells' median GEMM rate times the
+// cores, against the job's training wall time. NaN where a figure is not known (a cell without
+// floor figures, no wall time or cores from reproduce.sh).
+struct JobFloor {
+  double flop = 0, gemm_gflops = NAN, floor_s = NAN, train_wall_s = 0, fraction = NAN;
+  int cores = 0, cells = 0, cells_without = 0;
+};
+
 struct Comparison {
   double budget = 0;  // training episodes per cell
   int bins = 0;       // of every curve: the fewest metrics.csv rows of any cell, at most 100
@@ -121,6 +138,7 @@ struct Comparison {
   std::vector<eval::ClaimResult> claims;
   std::vector<std::string> learned;  // the learned methods of the job, in its order
   std::vector<std::string> not_run;  // the paper's methods the job left out
+  JobFloor floor;
 };
 
 // The columns of results.md's two tables and of results.json's figures.

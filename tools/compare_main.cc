@@ -1,8 +1,9 @@
 // uavmec_compare: the comparison of methods that deploy/reproduce.sh runs (tools/compare.h): reads
-// every training cell (DIR/cells/M_sS: metrics.csv, report.json, trace.jsonl) and the baselines
-// (DIR/baselines/P: report.json, trace.jsonl), and writes into DIR the figures of the paper's
-// Fig. 3 (fig3a/b/c.svg), results.md, results.json and claims.md (the claims C1-C9 of
-// common/eval/claims.h judged across seeds).
+// every training cell (DIR/cells/M_sS: metrics.csv, report.json, trace.jsonl and the floor
+// figures of learner_summary.json) and the baselines (DIR/baselines/P: report.json,
+// trace.jsonl), and writes into DIR the figures of the paper's Fig. 3 (fig3a/b/c.svg),
+// results.md, results.json and claims.md (the claims C1-C9 of common/eval/claims.h judged across
+// seeds).
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -46,6 +47,11 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--eval-seed", job.eval_seed, "Evaluation task seed (for the captions)")
       ->capture_default_str();
+  app.add_option("--train-wall-s", job.train_wall_s,
+                 "The job's training wall time in seconds, for its floor fraction (reproduce.sh's)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--cores", job.cores, "The machine's cores, for the job's floor fraction")
+      ->check(CLI::Range(0, 100000));
   std::string log_level = "info";
   uavmec::process::AddLogLevelOption(app, &log_level);
   if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;

@@ -12,7 +12,10 @@ double MeasureGemmGflops(double seconds) {
   const Eigen::MatrixXf x = Eigen::MatrixXf::Random(kGemmRateRows, kGemmRateColumns);
   Eigen::MatrixXf y(kGemmRateRows, kGemmRateColumns);
   const double flop = 2.0 * kGemmRateRows * kGemmRateRows * kGemmRateColumns;
-  constexpr int kPerWindow = 1024;  // ~1 MFLOP each: 7 ms at 140 GFLOP/s, 20 ms at 50
+  // ~1 MFLOP a product: 0.45 ms a window at 140 GFLOP/s, 1.3 ms at 50, short enough to fall
+  // between the scheduler's preemptions on a shared core (windows of 1,024 products measured
+  // 66 GFLOP/s beside five busy sessions where windows of 64 measured 145, the idle rate).
+  constexpr int kPerWindow = 64;
   const std::int64_t end = MonotonicNs() + NsFromSeconds(seconds);
   double best = 0;
   do {

@@ -8,9 +8,9 @@ namespace uavmec::nn {
 
 inline constexpr int kGemmRateRows = 64, kGemmRateColumns = 120;
 
-// GFLOP/s (2 x 64 x 64 x 120 per product) of the fastest window of 1,024 products (7-20 ms)
-// among those that fit in `seconds`: the machine's rate, not what a neighbour on a shared core
-// left of it during the measurement (the run's own losses to sharing then show in its fraction).
+// GFLOP/s (2 x 64 x 64 x 120 per product) of the fastest window of 64 products among those that
+// fit in `seconds`: the machine's rate, not what a neighbour on a shared core left of it during
+// the measurement (the run's own losses to sharing then show in its fraction).
 double MeasureGemmGflops(double seconds);
 
 }  // namespace uavmec::nn

@@ -85,6 +85,22 @@ TEST_F(Reproduce, TinyBudgetWritesEveryOutputAndResumes) {
     EXPECT_NE(claims.find("| C" + std::to_string(i) + " |"), std::string::npos) << i;
   }
   EXPECT_NE(claims.find("inconclusive: not run (dppoil)"), std::string::npos);  // C6, C7, C9
+  // Each cell's floor figures from its learner_summary.json, and the job's: its FLOP over the
+  // rate times the cores, against the training phase's wall time.
+  const auto& floor = results["floor"];
+  EXPECT_EQ(floor["cells"], 4) << floor.dump();
+  EXPECT_EQ(floor["cells_without"], 0) << floor.dump();
+  EXPECT_GT(floor["cores"].get<int>(), 0) << floor.dump();
+  EXPECT_GT(floor["train_wall_s"].get<double>(), 0) << floor.dump();
+  ASSERT_TRUE(floor["fraction"].is_number()) << floor.dump();
+  double flop = 0;
+  for (const auto& cell : floor["per_cell"]) flop += cell["flop"].get<double>();
+  EXPECT_GT(flop, 0);
+  EXPECT_DOUBLE_EQ(floor["flop"].get<double>(), flop);
+  EXPECT_DOUBLE_EQ(floor["fraction"].get<double>(),
+                   flop / (floor["gemm_gflops"].get<double>() * 1e9 * floor["cores"].get<int>()) /
+                       floor["train_wall_s"].get<double>());
+  EXPECT_NE(Slurp(out + "/results.md").find(" of the floor**"), std::string::npos);
 
   // Finished cells are not trained again.
   const auto stamp = fs::last_write_time(out + "/cells/ppo_s1/latest.ckpt");

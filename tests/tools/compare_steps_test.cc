@@ -243,5 +243,36 @@ TEST(Aggregate, ShowsTheFirstLearnedMethodElseTheFirstMethod) {
   EXPECT_THROW(Aggregate(job, JobFiles{}), std::invalid_argument);
 }
 
+// The job's floor by hand: cells of 1 and 3 TFLOP measured at 100 and 120 GFLOP/s; their median
+// rate is 110, so on 2 cores the job's floor is 4e12 / (110e9 x 2) = 18.18 s, against 40 s of
+// training wall time 0.4545. A cell without floor figures leaves the job's floor unknown.
+TEST(Aggregate, TheJobsFloorIsItsFlopOverTheMedianRateTimesTheCores) {
+  CompareJob job;
+  job.methods = {"ppo"};
+  job.seeds = 2;
+  job.episodes = 10;
+  job.cores = 2;
+  job.train_wall_s = 40;
+  JobFiles files;
+  CellFiles a = Learned(1, {10}, {1}, 30, 1, 1), b = Learned(2, {10}, {1}, 35, 1, 1);
+  a.floor = {{"flop", 1e12}, {"gemm_gflops", 100}, {"threads", 1}, {"wall_fraction", 0.25}};
+  b.floor = {{"flop", 3e12}, {"gemm_gflops", 120}, {"threads", 1}, {"wall_fraction", 0.5}};
+  files.methods.push_back({"ppo", {a, b}});
+  const Comparison c = Aggregate(job, files);
+  EXPECT_EQ(c.floor.cells, 2);
+  EXPECT_EQ(c.floor.cells_without, 0);
+  EXPECT_EQ(c.floor.flop, 4e12);
+  EXPECT_EQ(c.floor.gemm_gflops, 110);
+  EXPECT_DOUBLE_EQ(c.floor.floor_s, 4e12 / (110e9 * 2));
+  EXPECT_DOUBLE_EQ(c.floor.fraction, 4e12 / (110e9 * 2) / 40);
+  EXPECT_EQ(c.methods[0].cells[1].figures.at("wall_floor_fraction"), 0.5);
+  EXPECT_EQ(c.methods[0].cells[0].figures.at("train_flop"), 1e12);
+
+  files.methods[0].cells[1].floor.clear();
+  const Comparison without = Aggregate(job, files);
+  EXPECT_EQ(without.floor.cells_without, 1);
+  EXPECT_TRUE(std::isnan(without.floor.fraction));
+}
+
 }  // namespace
 }  // namespace uavmec::tools
