@@ -31,6 +31,12 @@ std::string CpuModel() {
   return "unknown";
 }
 
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + t.tv_nsec * 1e-9;
+}
+
 }  // namespace
 
 FloorReport::FloorReport(const config::RunConfig& config, int threads)
@@ -41,13 +47,15 @@ FloorReport::FloorReport(const config::RunConfig& config, int threads, double ge
       layout_(rl::AgentLayout::FromConfig(config)),
       threads_(threads),
       gemm_gflops_(gemm_gflops),
-      measured_at_(UtcNow()) {}
+      measured_at_(UtcNow()),
+      cpu_start_s_(ProcessCpuSeconds()) {}
 
 void FloorReport::AddRound(const std::vector<rl::UpdateStats>& stats, double update_s,
                            double wall_s) {
   flop_ += rl::RoundFlop(config_, layout_, stats);
   update_s_ += update_s;
   wall_s_ = wall_s;
+  cpu_s_ = ProcessCpuSeconds() - cpu_start_s_;
   ++rounds_;
 }
 
@@ -61,6 +69,10 @@ double FloorReport::wall_fraction() const {
   return rounds_ > 0 && wall_s_ > 0 ? floor_s() / wall_s_ : NAN;
 }
 
+double FloorReport::cpu_fraction() const {
+  return rounds_ > 0 && cpu_s_ > 0 ? flop_ / (gemm_gflops_ * 1e9) / cpu_s_ : NAN;
+}
+
 void FloorReport::AddToSummary(eval::Json* j) const {
   j->Key("floor").BeginObject();
   j->Key("flop").Number(flop_).Key("rounds").Int(rounds_);
@@ -71,13 +83,15 @@ void FloorReport::AddToSummary(eval::Json* j) const {
   j->Key("update_s").Number(update_s_).Key("train_wall_s").Number(wall_s_);
   j->Key("update_fraction").Number(update_fraction());
   j->Key("wall_fraction").Number(wall_fraction());
+  j->Key("cpu_s").Number(cpu_s_).Key("cpu_fraction").Number(cpu_fraction());
   j->EndObject();
 }
 
 std::string FloorReport::ProgressText() const {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "  floor %.2f update / %.2f wall (%.3g TFLOP, %.1f GFLOP/s x %d)",
-                update_fraction(), wall_fraction(), flop_ * 1e-12, gemm_gflops_, threads_);
+  char buf[200];
+  std::snprintf(
+      buf, sizeof buf, "  floor %.2f update / %.2f wall / %.2f CPU (%.3g TFLOP, %.1f GFLOP/s x %d)",
+      update_fraction(), wall_fraction(), cpu_fraction(), flop_ * 1e-12, gemm_gflops_, threads_);
   return buf;
 }
 

@@ -31,7 +31,7 @@ class FloorReport {
   FloorReport(const config::RunConfig& config, int threads, double gemm_gflops);
 
   // One update round: its agents' stats, the seconds the update took, the training wall time so
-  // far (metrics.csv's wall_s of the round).
+  // far (metrics.csv's wall_s of the round); the process's CPU time so far is read here.
   void AddRound(const std::vector<rl::UpdateStats>& stats, double update_s, double wall_s);
 
   double flop() const { return flop_; }
@@ -41,10 +41,14 @@ class FloorReport {
   // floor_s over the updates' time and over the training wall time (NaN before the first round).
   double update_fraction() const;
   double wall_fraction() const;
+  // flop / rate, one core's floor, over the process's CPU time during training: the figure
+  // uavmec_bench_learner's floor_fraction compares with (it divides by CPU time too), and the one
+  // a machine shared with other work does not move much; wall_fraction falls with the sharing.
+  double cpu_fraction() const;
 
   // "floor": {...} into the summary's object.
   void AddToSummary(eval::Json* json) const;
-  // "  floor 0.61 update / 0.48 wall (8.99 TFLOP, 140.2 GFLOP/s x 2 threads)"
+  // "  floor 0.61 update / 0.48 wall / 0.55 CPU (8.99 TFLOP, 140.2 GFLOP/s x 2)"
   std::string ProgressText() const;
 
  private:
@@ -53,7 +57,8 @@ class FloorReport {
   const int threads_;
   double gemm_gflops_ = 0;
   std::string measured_at_;  // UTC, ISO 8601
-  double flop_ = 0, update_s_ = 0, wall_s_ = 0;
+  double cpu_start_s_ = 0;   // the process's CPU time when training started
+  double flop_ = 0, update_s_ = 0, wall_s_ = 0, cpu_s_ = 0;
   std::int64_t rounds_ = 0;
 };
 

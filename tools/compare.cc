@@ -49,7 +49,7 @@ void ReadFloor(const std::string& path, CellFiles* cell) {
   const json summary = ReadJson(path);
   if (!summary.contains("floor")) return;
   for (const char* key : {"flop", "gemm_gflops", "threads", "update_s", "train_wall_s", "floor_s",
-                          "update_fraction", "wall_fraction"}) {
+                          "update_fraction", "wall_fraction", "cpu_fraction"}) {
     const json& v = summary["floor"].value(key, json());
     if (!v.is_null() && !v.is_number()) {
       throw std::runtime_error(path + ": floor." + key + " is not a number");
@@ -65,7 +65,8 @@ constexpr const char* kFloorFigures[][2] = {{"flop", "train_flop"},
                                             {"update_s", "train_update_s"},
                                             {"floor_s", "train_floor_s"},
                                             {"update_fraction", "update_floor_fraction"},
-                                            {"wall_fraction", "wall_floor_fraction"}};
+                                            {"wall_fraction", "wall_floor_fraction"},
+                                            {"cpu_fraction", "cpu_floor_fraction"}};
 
 double Median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -575,9 +576,12 @@ void WriteFloorSection(const Comparison& c, std::ostringstream* out) {
         "(the FLOP model of every update round, with the epochs target-KL early stopping ran) "
         "over the 64x64 * 64x120 float GEMM rate its learner measured when it started, times "
         "the learner's threads; the fractions are that floor over the time the updates took and "
-        "over the training wall time (a resumed cell counts its last session only).\n\n"
+        "over the training wall time, and one core's floor over the learner's CPU time in "
+        "training (the figure a machine shared with other work moves least; a resumed cell "
+        "counts its last session only).\n\n"
         "| method | seed | TFLOP | GEMM GFLOP/s | threads | update (s) | training wall (s) | "
-        "floor (s) | floor / update | floor / wall |\n|---|---|---|---|---|---|---|---|---|---|\n";
+        "floor (s) | floor / update | floor / wall | floor / CPU |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& m : c.methods) {
     if (IsBaseline(m.name)) continue;
     for (const auto& cell : m.cells) {
@@ -591,7 +595,8 @@ void WriteFloorSection(const Comparison& c, std::ostringstream* out) {
          << Fixed(get("train_update_s"), "%.1f") << " | " << Fixed(get("train_wall_s"), "%.1f")
          << " | " << Fixed(get("train_floor_s"), "%.1f") << " | "
          << Fixed(get("update_floor_fraction"), "%.3f") << " | "
-         << Fixed(get("wall_floor_fraction"), "%.3f") << " |\n";
+         << Fixed(get("wall_floor_fraction"), "%.3f") << " | "
+         << Fixed(get("cpu_floor_fraction"), "%.3f") << " |\n";
     }
   }
   const JobFloor& f = c.floor;
@@ -607,7 +612,7 @@ void WriteFloorSection(const Comparison& c, std::ostringstream* out) {
   } else {
     md << Fixed(f.flop * 1e-12, "%.3f") << " TFLOP over the cells' median GEMM rate, "
        << Fixed(f.gemm_gflops, "%.1f") << " GFLOP/s, times " << f.cores << " cores: a floor of "
-       << Fixed(f.floor_s, "%.1f") << " s";
+       << Fixed(f.floor_s, "%.3g") << " s";
     if (std::isfinite(f.fraction)) {
       md << ", against " << Fixed(f.train_wall_s, "%.0f")
          << " s of training wall time (reproduce.sh's training phase): **"

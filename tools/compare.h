@@ -63,8 +63,8 @@ struct CellFiles {
   std::map<std::string, std::vector<double>> metrics;
   TraceFigures trace;  // trace.jsonl
   // learner_summary.json's "floor" (learner/floor_report.h): flop, gemm_gflops, threads,
-  // update_s, train_wall_s, floor_s, update_fraction, wall_fraction. Empty for a cell trained
-  // before runs reported it, or without a summary.
+  // update_s, train_wall_s, floor_s, update_fraction, wall_fraction, cpu_fraction. Empty for a
+  // cell trained before runs reported it, or without a summary.
   std::map<std::string, double> floor;
 };
 

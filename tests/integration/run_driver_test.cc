@@ -153,6 +153,8 @@ TEST_P(RunDriverTest, TheSummarySaysHowCloseTheRunCameToItsFloor) {
   EXPECT_DOUBLE_EQ(f.at("update_fraction").get<double>(), floor_s / f.at("update_s").get<double>());
   EXPECT_DOUBLE_EQ(f.at("wall_fraction").get<double>(),
                    floor_s / f.at("train_wall_s").get<double>());
+  ASSERT_GT(f.at("cpu_s").get<double>(), 0);
+  EXPECT_DOUBLE_EQ(f.at("cpu_fraction").get<double>(), floor_s / f.at("cpu_s").get<double>());
   for (auto& w : workers_) ExpectExit(*w, 0, 20s, "worker");
 }
 

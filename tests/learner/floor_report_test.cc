@@ -48,12 +48,15 @@ TEST(FloorReport, FractionsOfTheSummedUpdatesAndOfTheLastWallTime) {
   EXPECT_EQ(s.at("threads"), 2);
   EXPECT_DOUBLE_EQ(s.at("flop").get<double>(), 2 * flop);
   EXPECT_DOUBLE_EQ(s.at("wall_fraction").get<double>(), floor.wall_fraction());
+  // One core's floor over the process's CPU time since the report was made.
+  ASSERT_GT(s.at("cpu_s").get<double>(), 0);
+  EXPECT_DOUBLE_EQ(s.at("cpu_fraction").get<double>(),
+                   2 * flop / 1e6 / s.at("cpu_s").get<double>());
   EXPECT_EQ(s.at("gemm_measured_at").get<std::string>().size(), 20u);  // 2026-12-24T02:30:00Z
   EXPECT_NE(floor.ProgressText().find("floor"), std::string::npos);
 }
 
-// The rate is measured, not assumed: a positive figure within the time asked for (and the
-// fastest window, so a longer measurement cannot be much slower).
+// The rate is measured, not assumed.
 TEST(GemmRate, MeasuresAPositiveRate) {
   const double rate = nn::MeasureGemmGflops(0.05);
   EXPECT_GT(rate, 0.1);
