@@ -1,6 +1,8 @@
 // Learner throughput against the arithmetic floor (issue: learning core, item 8). The floor is
-// the FLOP count of the work divided by the 64x64 * 64xB float GEMM rate measured at the start of
-// this same run, so `floor_fraction` is a ratio that a noisy machine does not move much.
+// the FLOP count of the work (rl/flop_model.h, the model every training run reports with) divided
+// by the 64x64 * 64x120 float GEMM rate (nn/gemm_rate.h) measured at the start of this same run;
+// Google Benchmark's rates are per CPU second, so `floor_fraction` is a ratio that a noisy
+// machine does not move much.
 //   BM_ActorAct/B      both policies forward + sampling, per agent step, at batch B
 //   BM_Update/algo     one update round of one world, every UAV's agent on its B = E x T = 480
 //                      samples (10 epochs, 4 minibatches), on one thread: ppo, dppoil, mappo
