@@ -615,7 +615,8 @@ void WriteFloorSection(const Comparison& c, std::ostringstream* out) {
        << Fixed(f.floor_s, "%.3g") << " s";
     if (std::isfinite(f.fraction)) {
       md << ", against " << Fixed(f.train_wall_s, "%.0f")
-         << " s of training wall time (reproduce.sh's training phase): **"
+         << " s of training wall time (reproduce.sh's training phase, each learner's start and "
+            "each cell's evaluation included): **"
          << Fixed(f.fraction, "%.3f") << " of the floor**.\n";
     } else {
       md << "; the job's training wall time was not given (`uavmec_compare --train-wall-s`).\n";
