@@ -129,7 +129,10 @@ if [ -f "$out/job.conf" ] && [ "$(cat "$out/job.conf")" != "$job" ]; then
 fi
 mv "$out/config.pbtxt.new" "$out/config.pbtxt"
 echo "$job" > "$out/job.conf"
+# The tables name the config by its path in the repository when it lies in it, so that they read
+# the same on every machine.
 source_config=$config
+[[ $config == "$here/"* ]] && source_config=${config#"$here/"}
 config=$out/config.pbtxt
 
 start=$(date +%s)

@@ -176,6 +176,17 @@ std::string Headline(const CompareJob& job, const Comparison& c) {
   return head.str();
 }
 
+// Fig. 3(c)'s method: DPPOIL, else the first learned method, else the first method.
+std::size_t ShownMethod(const std::vector<MethodResult>& methods) {
+  for (std::size_t k = 0; k < methods.size(); ++k) {
+    if (methods[k].name == "dppoil") return k;
+  }
+  for (std::size_t k = 0; k < methods.size(); ++k) {
+    if (!IsBaseline(methods[k].name)) return k;
+  }
+  return 0;
+}
+
 }  // namespace
 
 bool IsBaseline(const std::string& m) { return m == "random" || m == "expert"; }
@@ -359,11 +370,7 @@ Comparison Aggregate(const CompareJob& job, const JobFiles& files) {
     }
     return c.methods.size();
   };
-  c.shown = index_of("dppoil");
-  for (std::size_t k = 0; c.shown == c.methods.size() && k < c.methods.size(); ++k) {
-    if (!IsBaseline(c.methods[k].name)) c.shown = k;
-  }
-  if (c.shown == c.methods.size()) c.shown = 0;
+  c.shown = ShownMethod(c.methods);
   std::vector<std::pair<double, std::size_t>> by_return;
   const auto& shown_cells = c.methods[c.shown].cells;
   for (std::size_t k = 0; k < shown_cells.size(); ++k) {
@@ -380,6 +387,7 @@ Comparison Aggregate(const CompareJob& job, const JobFiles& files) {
       for (const auto& [figure, v] : cell.figures) measured[m.name][figure].push_back(v);
     }
   }
+  c.measured = measured;
   c.options.converge_abs = 0.1 * c.budget;
   if (mean_curves.count("dppoil") && mean_curves.count("ppo")) {
     int above = 0, both = 0;
@@ -486,17 +494,30 @@ void WriteClaims(const CompareJob& job, const Comparison& c) {
         "difference is taken as negligible: 1% of the second method's level ("
      << ev::FormatNumber(c.options.converge_abs)
      << " episodes for convergence, 0.02 for Jain's index, 10% for \"far\" and "
-        "\"markedly\"). \"A above B\" is confirmed when the interval of d lies above 0, refuted "
-        "when it lies below m (A at most negligibly above B), otherwise inconclusive; \"same "
-        "as\" is confirmed when the interval lies within (-m, m). A claim is refuted if any of "
-        "its parts is, \"inconclusive: not run\" if a method it needs was not run, and "
-        "confirmed only if every part is. Curve figures: the training return (metrics.csv) in "
+        "\"markedly\"). Three verdicts: **confirmed** when the interval of d says what the "
+        "claim says (\"A above B\": it lies above 0; \"same as\": within (-m, m)); "
+        "**contradicted** when it says the opposite, significantly (\"A above B\": it lies "
+        "below 0); **not reproduced** otherwise, either inside the noise (the interval holds "
+        "both) or inside the margin (\"A above B\": it lies below m, so A is at most "
+        "negligibly above B, but not significantly below). A claim is contradicted if any of "
+        "its parts is, \"not tested\" if a method it needs was not run, and confirmed only "
+        "if every part is. Curve figures: the training return (metrics.csv) in "
      << c.bins << " equal bins of the budget; the final level is the mean over the last 10% of "
      << "the episodes, convergence the first bin that covers 90% of the rise from the first "
         "bin to the final level. Jain's index is over the SDs' offloads of each evaluation "
         "episode, averaged over episodes. The simulator clips every flight to its own "
         "sub-area (docs/model.md section 1), so C9's count is 0 by construction; it checks "
-        "the trace.\n";
+        "the trace.\n\n";
+  md << "## Sensitivity to the reading\n\n"
+        "Each claim's verdict when \"far\" and \"markedly\" mean more than "
+     << ev::FormatNumber(100 * c.options.far_rel)
+     << "% (as above) or are read plainly as \"below\" (plain), under level margins m of "
+        "0, 0.5% and 1% of the second method's level (the table above is the column far = "
+     << ev::FormatNumber(100 * c.options.far_rel)
+     << "%, m = " << ev::FormatNumber(100 * c.options.same_rel) << "%). The convergence margin ("
+     << ev::FormatNumber(c.options.converge_abs)
+     << " episodes) and Jain's index margin (0.02) are the same in every column.\n\n"
+     << ev::SensitivityTable(c.measured, c.options);
   WriteText(job.dir + "/claims.md", md.str());
 }
 
@@ -535,6 +556,7 @@ void WriteResults(const CompareJob& job, const Comparison& c) {
   // results.json: the same figures with the values behind them, and the verdicts.
   ev::Json rj;
   rj.BeginObject().Key("episodes").Int(job.episodes).Key("seeds").Int(job.seeds);
+  rj.Key("bins").Int(c.bins);
   rj.Key("config").Str(job.source_config.empty() ? job.config_path : job.source_config);
   rj.Key("evaluation").BeginObject().Key("episodes").Int(job.eval_episodes);
   rj.Key("seed").Int(static_cast<long long>(job.eval_seed)).EndObject();
@@ -573,6 +595,62 @@ void WriteResults(const CompareJob& job, const Comparison& c) {
   rj.EndArray().EndObject();
   WriteText(job.dir + "/results.md", rmd.str());
   WriteText(job.dir + "/results.json", rj.str() + "\n");
+}
+
+Comparison ComparisonFromResults(const std::string& path,
+                                 const std::map<std::string, std::vector<std::string>>& notes,
+                                 CompareJob* job) {
+  const json r = ReadJson(path);
+  Comparison c;
+  try {
+    job->episodes = r.at("episodes").get<std::int64_t>();
+    job->seeds = r.at("seeds").get<int>();
+    job->eval_episodes = r.at("evaluation").at("episodes").get<std::int64_t>();
+    job->eval_seed = r.at("evaluation").at("seed").get<std::uint64_t>();
+    if (job->source_config.empty()) job->source_config = r.at("config").get<std::string>();
+    // Before results.json carried its bins, every job had the 100 of a budget of 100 rows or more.
+    c.bins = r.contains("bins") ? r.at("bins").get<int>() : 100;
+    c.budget = static_cast<double>(job->episodes);
+    for (const auto& n : r.at("not_run")) c.not_run.push_back(n.get<std::string>());
+    job->methods.clear();
+    for (const auto& jm : r.at("methods")) {
+      MethodResult m;
+      m.name = jm.at("method").get<std::string>();
+      job->methods.push_back(m.name);
+      if (!IsBaseline(m.name)) c.learned.push_back(m.name);
+      const bool base = IsBaseline(m.name);
+      std::size_t cells = 0;
+      for (const auto& [figure, jf] : jm.at("figures").items()) {
+        Figure f;
+        f.mean = jf.at("mean").is_number() ? jf.at("mean").get<double>() : NAN;
+        const auto& ci = jf.at("ci95");
+        f.low = ci[0].is_number() ? ci[0].get<double>() : NAN;
+        f.high = ci[1].is_number() ? ci[1].get<double>() : NAN;
+        f.across_episodes = base && std::isfinite(f.low);
+        m.figures[figure] = f;
+        auto& v = m.values[figure];
+        for (const auto& x : jf.at("values")) v.push_back(x.get<double>());
+        cells = std::max(cells, v.size());
+        for (double x : v) c.measured[m.name][figure].push_back(x);
+      }
+      if (base) {
+        // As Aggregate has it: a baseline's level on the curves is its evaluation return.
+        const auto& ret = m.values.at("extrinsic_return");
+        c.measured[m.name][ev::kTrainFinal] = c.measured[m.name][ev::kTrainMean] = ret;
+      }
+      m.cells.resize(cells);
+      for (std::size_t k = 0; k < cells; ++k) m.cells[k].seed = base ? 0 : static_cast<int>(k) + 1;
+      c.methods.push_back(std::move(m));
+    }
+  } catch (const json::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  if (c.methods.empty()) throw std::runtime_error(path + " holds no method");
+  c.shown = ShownMethod(c.methods);
+  c.options.converge_abs = 0.1 * c.budget;
+  c.options.notes = notes;
+  c.claims = ev::JudgePaperClaims(c.measured, c.options);
+  return c;
 }
 
 std::vector<eval::ClaimResult> Compare(const CompareJob& job) {

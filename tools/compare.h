@@ -118,6 +118,7 @@ struct Comparison {
   // median evaluation return.
   std::size_t shown = 0, shown_cell = 0;
   eval::ClaimOptions options;
+  eval::Measurements measured;  // what the claims were judged on (also the sensitivity table's)
   std::vector<eval::ClaimResult> claims;
   std::vector<std::string> learned;  // the learned methods of the job, in its order
   std::vector<std::string> not_run;  // the paper's methods the job left out
@@ -129,6 +130,16 @@ const std::vector<std::string>& RunColumns();
 
 // Throws std::invalid_argument when `files` holds no method (there would be nothing to show).
 Comparison Aggregate(const CompareJob& job, const JobFiles& files);
+
+// An earlier job's results.json (what WriteResults wrote) read back into the Comparison the
+// claims and the tables need, the claims judged again by today's rules: how docs/paper's tables
+// are regenerated when the rules change but the runs' cells are gone. Fills job's seeds, episodes,
+// evaluation and (unless set) source_config from the file; `notes` are added by claim id (the
+// curves behind C2's bin count are not in results.json). Throws std::runtime_error naming what
+// the file lacks.
+Comparison ComparisonFromResults(const std::string& results_json,
+                                 const std::map<std::string, std::vector<std::string>>& notes,
+                                 CompareJob* job);
 
 // ---- Write: figures and text into job.dir.
 

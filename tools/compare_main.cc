@@ -4,6 +4,7 @@
 // Fig. 3 (fig3a/b/c.svg), results.md, results.json and claims.md (the claims C1-C9 of
 // common/eval/claims.h judged across seeds).
 #include <cstdio>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -28,7 +29,8 @@ int Run(int argc, char** argv) {
       "uavmec_compare: figures, results and the verdict on each of the paper's claims from the "
       "cells of deploy/reproduce.sh"};
   uavmec::tools::CompareJob job;
-  std::string methods, checkpoint;
+  std::string methods, checkpoint, from_results;
+  std::vector<std::string> notes;
   app.add_option("--checkpoint-episodes", checkpoint,
                  "Print the episodes learned in this checkpoint and exit (reproduce.sh's resume "
                  "check)");
@@ -46,10 +48,38 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--eval-seed", job.eval_seed, "Evaluation task seed (for the captions)")
       ->capture_default_str();
+  app.add_option("--from-results", from_results,
+                 "Judge the claims again from an earlier job's results.json and write "
+                 "results.md, results.json and claims.md into --dir (no cells, no figures)");
+  app.add_option("--note", notes,
+                 "With --from-results: ID=TEXT, a note beside claim ID (repeatable), for what "
+                 "results.json does not hold (C2's bin count)");
   std::string log_level = "info";
   uavmec::process::AddLogLevelOption(app, &log_level);
   if (const auto code = uavmec::process::ParseCommandLine(app, argc, argv)) return *code;
   uavmec::process::SetLogLevel(log_level);
+  if (!from_results.empty()) {
+    if (job.dir.empty()) {
+      throw uavmec::process::ExitError(uavmec::process::kExitError,
+                                       "--from-results needs --dir (where the tables go)");
+    }
+    std::map<std::string, std::vector<std::string>> by_claim;
+    for (const auto& n : notes) {
+      const auto eq = n.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == n.size()) {
+        throw uavmec::process::ExitError(uavmec::process::kExitError,
+                                         "--note '" + n + "' is not ID=TEXT");
+      }
+      by_claim[n.substr(0, eq)].push_back(n.substr(eq + 1));
+    }
+    const auto c = uavmec::tools::ComparisonFromResults(from_results, by_claim, &job);
+    uavmec::tools::WriteClaims(job, c);
+    uavmec::tools::WriteResults(job, c);
+    for (const auto& claim : c.claims) {
+      std::printf("%-3s %s\n", claim.id.c_str(), claim.VerdictText().c_str());
+    }
+    return 0;
+  }
   if (checkpoint.empty() &&
       (job.dir.empty() || methods.empty() || job.episodes <= 0 || job.config_path.empty())) {
     throw uavmec::process::ExitError(uavmec::process::kExitError,

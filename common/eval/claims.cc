@@ -38,20 +38,6 @@ const char* RelationWords(Relation r) {
   return "?";
 }
 
-const char* VerdictWord(Verdict v) {
-  switch (v) {
-    case Verdict::kConfirmed:
-      return "confirmed";
-    case Verdict::kRefuted:
-      return "refuted";
-    case Verdict::kInconclusive:
-      return "inconclusive";
-    case Verdict::kNotRun:
-      return "not run";
-  }
-  return "?";
-}
-
 std::string Join(const std::vector<std::string>& v, const char* sep) {
   std::string out;
   for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
@@ -73,6 +59,12 @@ std::string FormatP(double p) {
   return buf;
 }
 
+// Why a part is not reproduced, after its verdict word.
+const char* Why(const PartResult& p) {
+  if (p.verdict != Verdict::kNotReproduced) return "";
+  return p.inside_margin ? " (inside the margin)" : " (inside the noise)";
+}
+
 Comparison Cmp(const std::string& a, const char* metric, Relation r, const std::string& b,
                double rel, double abs = 0) {
   Comparison c;
@@ -86,6 +78,20 @@ Comparison Cmp(const std::string& a, const char* metric, Relation r, const std::
 }
 
 }  // namespace
+
+const char* VerdictWord(Verdict v) {
+  switch (v) {
+    case Verdict::kConfirmed:
+      return "confirmed";
+    case Verdict::kContradicted:
+      return "contradicted";
+    case Verdict::kNotReproduced:
+      return "not reproduced";
+    case Verdict::kNotRun:
+      return "not run";
+  }
+  return "?";
+}
 
 std::string MethodLabel(const std::string& method) {
   static const std::map<std::string, std::string> kLabels = {
@@ -137,40 +143,48 @@ std::string FormatNumber(double v) {
   return buf;
 }
 
-Verdict Judge(Relation relation, const WelchResult& t, double m) {
-  if (!t.valid || !std::isfinite(t.ci_low) || !std::isfinite(t.ci_high)) {
-    return Verdict::kInconclusive;
-  }
-  const double lo = t.ci_low, hi = t.ci_high;
-  switch (relation) {
-    case Relation::kAbove:
-      if (lo > 0) return Verdict::kConfirmed;
-      if (hi < m) return Verdict::kRefuted;
-      return Verdict::kInconclusive;
-    case Relation::kBelow:
-      if (hi < 0) return Verdict::kConfirmed;
-      if (lo > -m) return Verdict::kRefuted;
-      return Verdict::kInconclusive;
-    case Relation::kNotAbove:
-      if (lo > 0) return Verdict::kRefuted;
-      if (hi < m) return Verdict::kConfirmed;
-      return Verdict::kInconclusive;
-    case Relation::kNotBelow:
-      if (hi < 0) return Verdict::kRefuted;
-      if (lo > -m) return Verdict::kConfirmed;
-      return Verdict::kInconclusive;
-    case Relation::kSameAs:
-      if (lo > -m && hi < m) return Verdict::kConfirmed;
-      if (lo > m || hi < -m) return Verdict::kRefuted;
-      return Verdict::kInconclusive;
-    case Relation::kFarBelow:
-      if (hi < -m) return Verdict::kConfirmed;
-      if (lo > -m) return Verdict::kRefuted;
-      return Verdict::kInconclusive;
-    case Relation::kZero:
-      break;
-  }
-  return Verdict::kInconclusive;
+Verdict Judge(Relation relation, const WelchResult& t, double m, bool* inside_margin) {
+  bool margin = false;
+  const Verdict v = [&] {
+    if (!t.valid || !std::isfinite(t.ci_low) || !std::isfinite(t.ci_high)) {
+      return Verdict::kNotReproduced;
+    }
+    const double lo = t.ci_low, hi = t.ci_high;
+    switch (relation) {
+      case Relation::kAbove:
+        if (lo > 0) return Verdict::kConfirmed;
+        if (hi < 0) return Verdict::kContradicted;
+        margin = hi < m;
+        return Verdict::kNotReproduced;
+      case Relation::kBelow:
+        if (hi < 0) return Verdict::kConfirmed;
+        if (lo > 0) return Verdict::kContradicted;
+        margin = lo > -m;
+        return Verdict::kNotReproduced;
+      case Relation::kNotAbove:
+        if (lo > 0) return Verdict::kContradicted;
+        if (hi < m) return Verdict::kConfirmed;
+        return Verdict::kNotReproduced;
+      case Relation::kNotBelow:
+        if (hi < 0) return Verdict::kContradicted;
+        if (lo > -m) return Verdict::kConfirmed;
+        return Verdict::kNotReproduced;
+      case Relation::kSameAs:
+        if (lo > -m && hi < m) return Verdict::kConfirmed;
+        if (lo > m || hi < -m) return Verdict::kContradicted;
+        return Verdict::kNotReproduced;
+      case Relation::kFarBelow:
+        if (hi < -m) return Verdict::kConfirmed;
+        if (lo > 0) return Verdict::kContradicted;
+        margin = lo > -m;
+        return Verdict::kNotReproduced;
+      case Relation::kZero:
+        break;
+    }
+    return Verdict::kNotReproduced;
+  }();
+  if (inside_margin) *inside_margin = margin;
+  return v;
 }
 
 PartResult Compare(const Measurements& m, const Comparison& cmp) {
@@ -192,32 +206,32 @@ PartResult Compare(const Measurements& m, const Comparison& cmp) {
     if (!r.missing.empty()) return r;
     const bool all_zero =
         std::all_of(r.a_values.begin(), r.a_values.end(), [](double v) { return v == 0; });
-    r.verdict = all_zero ? Verdict::kConfirmed : Verdict::kRefuted;
+    r.verdict = all_zero ? Verdict::kConfirmed : Verdict::kContradicted;
     return r;
   }
   values(cmp.b, &r.b_values);
   if (!r.missing.empty()) return r;
   r.test = WelchTest(r.a_values, r.b_values);
   r.margin = cmp.margin_abs + cmp.margin_rel * std::abs(r.test.mean_b);
-  r.verdict = Judge(cmp.relation, r.test, r.margin);
+  r.verdict = Judge(cmp.relation, r.test, r.margin, &r.inside_margin);
   return r;
 }
 
 void Combine(ClaimResult* c) {
   std::set<std::string> not_run;
-  bool refuted = false, inconclusive = false;
+  bool contradicted = false, not_reproduced = false;
   for (const auto& p : c->parts) {
     for (const auto& m : p.missing) not_run.insert(m);
-    refuted |= p.verdict == Verdict::kRefuted;
-    inconclusive |= p.verdict == Verdict::kInconclusive;
+    contradicted |= p.verdict == Verdict::kContradicted;
+    not_reproduced |= p.verdict == Verdict::kNotReproduced;
   }
   c->not_run.assign(not_run.begin(), not_run.end());
-  if (refuted) {
-    c->verdict = Verdict::kRefuted;
+  if (contradicted) {
+    c->verdict = Verdict::kContradicted;
   } else if (!not_run.empty()) {
     c->verdict = Verdict::kNotRun;
-  } else if (inconclusive || c->parts.empty()) {
-    c->verdict = Verdict::kInconclusive;
+  } else if (not_reproduced || c->parts.empty()) {
+    c->verdict = Verdict::kNotReproduced;
   } else {
     c->verdict = Verdict::kConfirmed;
   }
@@ -227,9 +241,9 @@ std::string ClaimResult::VerdictText() const {
   const std::string missing = Join(not_run, ", ");
   switch (verdict) {
     case Verdict::kNotRun:
-      return "inconclusive: not run (" + missing + ")";
-    case Verdict::kRefuted:
-      return missing.empty() ? "refuted" : "refuted (not run: " + missing + ")";
+      return "not tested: not run (" + missing + ")";
+    case Verdict::kContradicted:
+      return missing.empty() ? "contradicted" : "contradicted (not run: " + missing + ")";
     default:
       return VerdictWord(verdict);
   }
@@ -351,10 +365,10 @@ std::string ClaimsTable(const std::vector<ClaimResult>& claims) {
         tests.push_back("one value per side, no test: " + std::string(VerdictWord(p.verdict)));
         continue;
       }
-      std::snprintf(buf, sizeof buf, "d = %s [%s, %s], t(%.3g) = %.3g, %s, m = %s: %s",
+      std::snprintf(buf, sizeof buf, "d = %s [%s, %s], t(%.3g) = %.3g, %s, m = %s: %s%s",
                     FormatNumber(t.diff).c_str(), FormatNumber(t.ci_low).c_str(),
                     FormatNumber(t.ci_high).c_str(), t.df, t.t, FormatP(t.p).c_str(),
-                    FormatNumber(p.margin).c_str(), VerdictWord(p.verdict));
+                    FormatNumber(p.margin).c_str(), VerdictWord(p.verdict), Why(p));
       tests.push_back(buf);
     }
     if (untestable > 0) {
@@ -368,6 +382,51 @@ std::string ClaimsTable(const std::vector<ClaimResult>& claims) {
     for (const auto& n : c.notes) measured.push_back("(" + n + ")");
     out += "| " + c.id + " | " + c.statement + " | " + Join(measured, "<br>") + " | " +
            Join(tests, "<br>") + " | **" + c.VerdictText() + "** |\n";
+  }
+  return out;
+}
+
+std::vector<Reading> SensitivityReadings(const ClaimOptions& base) {
+  std::vector<Reading> readings;
+  char label[96];
+  for (const bool plain : {false, true}) {
+    for (const double margin : {0.0, 0.005, 0.01}) {
+      Reading r;
+      r.options = base;
+      r.options.same_rel = margin;
+      if (plain) r.options.far_rel = 0;
+      if (plain) {
+        std::snprintf(label, sizeof label, "plain, m = %g%%", 100 * margin);
+      } else {
+        std::snprintf(label, sizeof label, "far = %g%%, m = %g%%", 100 * base.far_rel,
+                      100 * margin);
+      }
+      r.label = label;
+      readings.push_back(std::move(r));
+    }
+  }
+  return readings;
+}
+
+std::vector<std::vector<ClaimResult>> JudgeSensitivity(const Measurements& m,
+                                                       const ClaimOptions& base) {
+  std::vector<std::vector<ClaimResult>> out;
+  for (const auto& r : SensitivityReadings(base)) out.push_back(JudgePaperClaims(m, r.options));
+  return out;
+}
+
+std::string SensitivityTable(const Measurements& m, const ClaimOptions& base) {
+  const auto readings = SensitivityReadings(base);
+  const auto judged = JudgeSensitivity(m, base);
+  std::string out = "| claim |";
+  for (const auto& r : readings) out += " " + r.label + " |";
+  out += "\n|---|";
+  for (std::size_t k = 0; k < readings.size(); ++k) out += "---|";
+  out += "\n";
+  for (std::size_t c = 0; c < judged.front().size(); ++c) {
+    out += "| " + judged.front()[c].id + " |";
+    for (const auto& claims : judged) out += " " + claims[c].VerdictText() + " |";
+    out += "\n";
   }
   return out;
 }

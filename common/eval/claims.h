@@ -2,18 +2,23 @@
 // each judged across training seeds: a claim is a conjunction of comparisons between two methods
 // on one figure, and each comparison is a Welch t-test read against a practical margin.
 //
-// Reading a comparison of a against b (d = mean(a) - mean(b), [lo, hi] its 95% interval, m >= 0
-// the margin below which a difference does not matter):
-//   above      confirmed if lo > 0;   else refuted if hi < m   (a is at most negligibly above)
-//   below      confirmed if hi < 0;   else refuted if lo > -m
-//   not above  refuted if lo > 0;     else confirmed if hi < m
-//   not below  refuted if hi < 0;     else confirmed if lo > -m
-//   same as    confirmed if -m < lo and hi < m; refuted if lo > m or hi < -m
-//   far below  confirmed if hi < -m;  refuted if lo > -m      (m is then the "far" amount)
-//   zero       confirmed if every value of a is 0, else refuted (no test: a count)
-// Anything else is inconclusive, and so is a comparison without a variance to test (one seed).
-// A claim is refuted if any part is; otherwise "inconclusive: not run" if a method it needs was not
-// measured, inconclusive if any part is, and confirmed if every part is.
+// Three verdicts that cannot be confused. Reading a comparison of a against b (d = mean(a) -
+// mean(b), [lo, hi] its 95% interval, m >= 0 the margin below which a difference does not matter):
+//   confirmed       the interval says what the claim says;
+//   contradicted    the interval says the opposite, significantly;
+//   not reproduced  neither: inside the noise (the interval holds both readings) or inside the
+//                   margin (the claimed difference is excluded, but so is its opposite).
+//   relation    confirmed              contradicted           not reproduced, inside the margin
+//   above       lo > 0                 hi < 0                 hi < m
+//   below       hi < 0                 lo > 0                 lo > -m
+//   not above   hi < m (and not lo>0)  lo > 0                 -
+//   not below   lo > -m (and not hi<0) hi < 0                 -
+//   same as     -m < lo and hi < m     lo > m or hi < -m      -
+//   far below   hi < -m                lo > 0                 lo > -m  (m is then the "far" amount)
+//   zero        every value of a is 0  any is not             -        (no test: a count)
+// The rest is not reproduced inside the noise, and so is a comparison without a variance to test
+// (one seed). A claim is contradicted if any part is; otherwise "not tested" if a method it needs
+// was not measured, not reproduced if any part is, and confirmed if every part is.
 #pragma once
 
 #include <map>
@@ -29,7 +34,7 @@ namespace uavmec::eval {
 using Measurements = std::map<std::string, std::map<std::string, std::vector<double>>>;
 
 enum class Relation { kAbove, kBelow, kNotAbove, kNotBelow, kSameAs, kFarBelow, kZero };
-enum class Verdict { kConfirmed, kRefuted, kInconclusive, kNotRun };
+enum class Verdict { kConfirmed, kContradicted, kNotReproduced, kNotRun };
 
 struct Comparison {
   std::string a, metric, b;  // b is empty for kZero
@@ -45,20 +50,27 @@ struct PartResult {
   std::vector<double> a_values, b_values;
   WelchResult test;
   double margin = 0;  // m, absolute
+  // Not reproduced inside the margin (true) rather than inside the noise.
+  bool inside_margin = false;
 };
 
 struct ClaimResult {
   std::string id, statement;
   std::vector<PartResult> parts;
   std::vector<std::string> notes;  // descriptive figures beside the tests
-  Verdict verdict = Verdict::kInconclusive;
+  Verdict verdict = Verdict::kNotReproduced;
   std::vector<std::string> not_run;  // sorted, unique
-  // "confirmed", "refuted", "inconclusive", "inconclusive: not run (ddpg, maddpg)"; a refutation
-  // that stands on the methods that ran says which were missing: "refuted (not run: ddpg)".
+  // "confirmed", "contradicted", "not reproduced", "not tested: not run (ddpg, maddpg)"; a
+  // contradiction that stands on the methods that ran says which were missing: "contradicted
+  // (not run: ddpg)".
   std::string VerdictText() const;
 };
 
-Verdict Judge(Relation relation, const WelchResult& test, double margin);
+// The verdict word of a part or claim: "confirmed", "contradicted", "not reproduced", "not run".
+const char* VerdictWord(Verdict v);
+// `inside_margin`, when given, is set to whether a kNotReproduced is inside the margin.
+Verdict Judge(Relation relation, const WelchResult& test, double margin,
+              bool* inside_margin = nullptr);
 PartResult Compare(const Measurements& m, const Comparison& cmp);
 // Combines parts into the claim's verdict and not_run list, as the header describes.
 void Combine(ClaimResult* claim);
@@ -90,5 +102,19 @@ std::string FormatNumber(double v);
 
 // The claims table (Markdown): claim, what was measured, the test, the verdict.
 std::string ClaimsTable(const std::vector<ClaimResult>& claims);
+
+// The readings of the sensitivity table: "far" and "markedly" as `base.far_rel` or read plainly
+// (far_rel 0: "far below" is "below"), each under level margins (same_rel) of 0, 0.5% and 1%.
+// The convergence and Jain's index margins (absolute) are base's in every reading.
+struct Reading {
+  std::string label;
+  ClaimOptions options;
+};
+std::vector<Reading> SensitivityReadings(const ClaimOptions& base);
+// Every claim's verdict under every reading, in that order: result[reading][claim].
+std::vector<std::vector<ClaimResult>> JudgeSensitivity(const Measurements& m,
+                                                       const ClaimOptions& base);
+// The sensitivity table (Markdown): a row per claim, a column per reading.
+std::string SensitivityTable(const Measurements& m, const ClaimOptions& base);
 
 }  // namespace uavmec::eval

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 
 #include "eval/claims.h"
@@ -108,36 +109,50 @@ TEST(Judge, EachRelationAgainstItsMargin) {
     R relation;
     double lo, hi;
     V expected;
+    bool inside_margin;
   };
   const Case cases[] = {
-      {R::kAbove, 0.5, 3, V::kConfirmed},      // clearly above 0
-      {R::kAbove, -0.5, 0.8, V::kRefuted},     // at most negligibly above
-      {R::kAbove, -3, -1, V::kRefuted},        // below
-      {R::kAbove, -0.5, 2, V::kInconclusive},  // could be either
-      {R::kAbove, 0.1, 0.5, V::kConfirmed},    // significant, if small, wins
-      {R::kBelow, -3, -0.5, V::kConfirmed},
-      {R::kBelow, -0.8, 0.5, V::kRefuted},
-      {R::kBelow, -2, 0.5, V::kInconclusive},
-      {R::kNotAbove, -2, 0.8, V::kConfirmed},  // at most negligibly above
-      {R::kNotAbove, 0.2, 2, V::kRefuted},     // significantly above
-      {R::kNotAbove, -0.5, 1.5, V::kInconclusive},
-      {R::kNotBelow, -0.8, 2, V::kConfirmed},
-      {R::kNotBelow, -2, -0.2, V::kRefuted},
-      {R::kNotBelow, -1.5, 0.5, V::kInconclusive},
-      {R::kSameAs, -0.9, 0.9, V::kConfirmed},
-      {R::kSameAs, 1.2, 3, V::kRefuted},
-      {R::kSameAs, -3, -1.2, V::kRefuted},
-      {R::kSameAs, -0.5, 1.5, V::kInconclusive},
-      {R::kFarBelow, -5, -1.5, V::kConfirmed},
-      {R::kFarBelow, -0.9, 2, V::kRefuted},
-      {R::kFarBelow, -2, -0.5, V::kInconclusive},
+      {R::kAbove, 0.5, 3, V::kConfirmed, false},        // clearly above 0
+      {R::kAbove, 0.1, 0.5, V::kConfirmed, false},      // significant, if small, wins
+      {R::kAbove, -0.5, 0.8, V::kNotReproduced, true},  // at most negligibly above
+      {R::kAbove, -3, -1, V::kContradicted, false},     // significantly below
+      {R::kAbove, -0.5, 2, V::kNotReproduced, false},   // could be either
+      {R::kBelow, -3, -0.5, V::kConfirmed, false},
+      {R::kBelow, -0.8, 0.5, V::kNotReproduced, true},
+      {R::kBelow, 0.2, 0.5, V::kContradicted, false},
+      {R::kBelow, -2, 0.5, V::kNotReproduced, false},
+      {R::kNotAbove, -2, 0.8, V::kConfirmed, false},      // at most negligibly above
+      {R::kNotAbove, 0.2, 0.8, V::kContradicted, false},  // significantly above, if little
+      {R::kNotAbove, -0.5, 1.5, V::kNotReproduced, false},
+      {R::kNotBelow, -0.8, 2, V::kConfirmed, false},
+      {R::kNotBelow, -2, -0.2, V::kContradicted, false},
+      {R::kNotBelow, -1.5, 0.5, V::kNotReproduced, false},
+      {R::kSameAs, -0.9, 0.9, V::kConfirmed, false},
+      {R::kSameAs, 1.2, 3, V::kContradicted, false},
+      {R::kSameAs, -3, -1.2, V::kContradicted, false},
+      {R::kSameAs, 0.5, 1.5, V::kNotReproduced, false},  // significant, not beyond the margin
+      {R::kFarBelow, -5, -1.5, V::kConfirmed, false},
+      {R::kFarBelow, -0.9, -0.2, V::kNotReproduced, true},  // below, but not far
+      {R::kFarBelow, 0.1, 2, V::kContradicted, false},      // significantly above
+      {R::kFarBelow, -0.9, 2, V::kNotReproduced, true},     // not far below either way
+      {R::kFarBelow, -2, -0.5, V::kNotReproduced, false},
   };
   for (const auto& c : cases) {
-    EXPECT_EQ(Judge(c.relation, Interval(c.lo, c.hi), m), c.expected)
+    bool inside = !c.inside_margin;
+    EXPECT_EQ(Judge(c.relation, Interval(c.lo, c.hi), m, &inside), c.expected)
+        << "relation " << static_cast<int>(c.relation) << " [" << c.lo << ", " << c.hi << "]";
+    EXPECT_EQ(inside, c.inside_margin)
         << "relation " << static_cast<int>(c.relation) << " [" << c.lo << ", " << c.hi << "]";
   }
   WelchResult invalid;
-  EXPECT_EQ(Judge(R::kAbove, invalid, m), V::kInconclusive);
+  EXPECT_EQ(Judge(R::kAbove, invalid, m), V::kNotReproduced);
+}
+
+TEST(Judge, TheThreeWords) {
+  EXPECT_STREQ(VerdictWord(Verdict::kConfirmed), "confirmed");
+  EXPECT_STREQ(VerdictWord(Verdict::kContradicted), "contradicted");
+  EXPECT_STREQ(VerdictWord(Verdict::kNotReproduced), "not reproduced");
+  EXPECT_STREQ(VerdictWord(Verdict::kNotRun), "not run");
 }
 
 // Five seeds around `mean`, spread +-2.
@@ -155,9 +170,12 @@ TEST(Compare, MarginIsRelativeToTheSecondMethod) {
   c.margin_rel = 0.01;  // 4.7 offloads
   const PartResult r = Compare(m, c);
   EXPECT_NEAR(r.margin, 4.7, 1e-12);
-  EXPECT_EQ(r.verdict, Verdict::kRefuted);  // the interval [-1.8, 2.8] lies under 4.7
+  EXPECT_EQ(r.verdict, Verdict::kNotReproduced);  // the interval [-1.8, 2.8] lies under 4.7
+  EXPECT_TRUE(r.inside_margin);
   c.margin_rel = 0;
-  EXPECT_EQ(Compare(m, c).verdict, Verdict::kInconclusive);
+  const PartResult noise = Compare(m, c);
+  EXPECT_EQ(noise.verdict, Verdict::kNotReproduced);
+  EXPECT_FALSE(noise.inside_margin);
   c.b = "ddpg";
   const PartResult missing = Compare(m, c);
   EXPECT_EQ(missing.verdict, Verdict::kNotRun);
@@ -207,7 +225,7 @@ TEST(ReadCsvColumns, ByNameAndRefusingARowOfAnotherWidth) {
   std::remove(path.c_str());
 }
 
-TEST(Combine, RefutedWinsThenNotRunThenInconclusive) {
+TEST(Combine, ContradictedWinsThenNotRunThenNotReproduced) {
   auto claim = [](std::vector<std::pair<Verdict, std::string>> parts) {
     ClaimResult c;
     for (auto& [v, missing] : parts) {
@@ -221,17 +239,20 @@ TEST(Combine, RefutedWinsThenNotRunThenInconclusive) {
   };
   EXPECT_EQ(claim({{Verdict::kConfirmed, ""}, {Verdict::kConfirmed, ""}}).VerdictText(),
             "confirmed");
-  EXPECT_EQ(claim({{Verdict::kConfirmed, ""}, {Verdict::kInconclusive, ""}}).VerdictText(),
-            "inconclusive");
+  EXPECT_EQ(claim({{Verdict::kConfirmed, ""}, {Verdict::kNotReproduced, ""}}).VerdictText(),
+            "not reproduced");
   EXPECT_EQ(claim({{Verdict::kConfirmed, ""},
                    {Verdict::kNotRun, "maddpg"},
                    {Verdict::kNotRun, "ddpg"},
                    {Verdict::kNotRun, "ddpg"}})
                 .VerdictText(),
-            "inconclusive: not run (ddpg, maddpg)");
-  EXPECT_EQ(claim({{Verdict::kRefuted, ""}, {Verdict::kNotRun, "ddpg"}}).VerdictText(),
-            "refuted (not run: ddpg)");
-  EXPECT_EQ(claim({{Verdict::kRefuted, ""}, {Verdict::kConfirmed, ""}}).VerdictText(), "refuted");
+            "not tested: not run (ddpg, maddpg)");
+  EXPECT_EQ(claim({{Verdict::kContradicted, ""}, {Verdict::kNotRun, "ddpg"}}).VerdictText(),
+            "contradicted (not run: ddpg)");
+  EXPECT_EQ(claim({{Verdict::kContradicted, ""}, {Verdict::kNotReproduced, ""}}).VerdictText(),
+            "contradicted");
+  EXPECT_EQ(claim({{Verdict::kNotReproduced, ""}, {Verdict::kNotRun, "ddpg"}}).VerdictText(),
+            "not tested: not run (ddpg)");
 }
 
 const ClaimResult& Find(const std::vector<ClaimResult>& claims, const std::string& id) {
@@ -268,23 +289,24 @@ TEST(PaperClaims, VerdictsOnSyntheticMeasurements) {
   const auto claims = JudgePaperClaims(m, o);
   ASSERT_EQ(claims.size(), 9u);
   EXPECT_EQ(Find(claims, "C3").VerdictText(), "confirmed");  // MAPPO not better than PPO
-  EXPECT_EQ(Find(claims, "C5").VerdictText(), "inconclusive: not run (ddpg, maddpg)");
+  EXPECT_EQ(Find(claims, "C5").VerdictText(), "not tested: not run (ddpg, maddpg)");
   EXPECT_EQ(Find(claims, "C6").VerdictText(), "confirmed");
   EXPECT_EQ(Find(claims, "C7").VerdictText(), "confirmed");
-  EXPECT_EQ(Find(claims, "C8").VerdictText(), "inconclusive: not run (ddpg, maddpg)");
+  EXPECT_EQ(Find(claims, "C8").VerdictText(), "not tested: not run (ddpg, maddpg)");
   EXPECT_EQ(Find(claims, "C9").VerdictText(), "confirmed");
-  EXPECT_EQ(Find(claims, "C4").VerdictText(), "inconclusive: not run (ddpg, maddpg)");
+  EXPECT_EQ(Find(claims, "C4").VerdictText(), "not tested: not run (ddpg, maddpg)");
 
-  // A claim that fails on the methods that ran is refuted, whatever else is missing.
-  m["dppoil"]["offloads"] = Seeds(450);
-  EXPECT_EQ(Find(JudgePaperClaims(m, o), "C5").VerdictText(), "refuted (not run: ddpg, maddpg)");
+  // A claim contradicted on the methods that ran is contradicted, whatever else is missing.
+  m["dppoil"]["offloads"] = Seeds(440);
+  EXPECT_EQ(Find(JudgePaperClaims(m, o), "C5").VerdictText(),
+            "contradicted (not run: ddpg, maddpg)");
   m["dppoil"][kBoundaryExits] = {0, 0, 1, 0, 0};
-  EXPECT_EQ(Find(JudgePaperClaims(m, o), "C9").VerdictText(), "refuted");
+  EXPECT_EQ(Find(JudgePaperClaims(m, o), "C9").VerdictText(), "contradicted");
   // Without DPPOIL every claim about it is not run.
   m.erase("dppoil");
   const auto without = JudgePaperClaims(m, o);
-  EXPECT_EQ(Find(without, "C6").VerdictText(), "inconclusive: not run (dppoil)");
-  EXPECT_EQ(Find(without, "C9").VerdictText(), "inconclusive: not run (dppoil)");
+  EXPECT_EQ(Find(without, "C6").VerdictText(), "not tested: not run (dppoil)");
+  EXPECT_EQ(Find(without, "C9").VerdictText(), "not tested: not run (dppoil)");
 }
 
 TEST(PaperClaims, TableHasARowPerClaim) {
@@ -309,4 +331,103 @@ TEST(FormatNumber, ThousandsAndSignificantDigits) {
 }
 
 }  // namespace
+// Hand-made figures for all nine claims. Learned methods: five seeds spread +-2 around a level
+// near 10,000 (1% = 100, 0.5% = 50, "far" = 1,000), so the interval of a difference of two
+// methods is d +- 2.306 (Welch, 8 df, se 1) and is decided by d alone.
+Measurements SensitivityFigures() {
+  Measurements m;
+  for (const char* p : {"dppoil", "ppo", "mappo"}) {
+    m[p][kTrainConverge] = Seeds(2000);  // the same speed, inside the 400-episode margin
+    m[p][kTrainMean] = Seeds(10000);
+  }
+  // DDPG and MADDPG 3% below the PPO family over the run, and 5% in evaluation: below, not far.
+  m["ddpg"][kTrainMean] = m["maddpg"][kTrainMean] = Seeds(9700);
+  m["ppo"]["extrinsic_return"] = Seeds(10000);
+  m["ddpg"]["extrinsic_return"] = m["maddpg"]["extrinsic_return"] = Seeds(9500);
+  m["mappo"]["extrinsic_return"] = Seeds(10200);  // C8: MAPPO significantly above PPO
+  // Final levels: DDPG ends 100 above DPPOIL (C2 contradicted); MAPPO level with PPO (C3 rests
+  // on the margin); MADDPG below DDPG.
+  m["dppoil"][kTrainFinal] = m["ppo"][kTrainFinal] = m["mappo"][kTrainFinal] = Seeds(10000);
+  m["ddpg"][kTrainFinal] = Seeds(10100);
+  m["maddpg"][kTrainFinal] = Seeds(9900);
+  m["random"][kTrainFinal] = {5000};
+  // DPPOIL offloads 10 more than every other method and Random's 200 (C5, C7).
+  m["dppoil"]["offloads"] = Seeds(410);
+  for (const char* p : {"ppo", "mappo", "ddpg", "maddpg"}) m[p]["offloads"] = Seeds(400);
+  m["random"]["offloads"] = {200};
+  // C6: no difference in either delay.
+  m["dppoil"]["T_total"] = m["ppo"]["T_total"] = Seeds(400);
+  m["dppoil"]["avg_delay"] = m["ppo"]["avg_delay"] = {0.90, 0.91, 0.92, 0.91, 0.90};
+  m["dppoil"]["E_total"] = Seeds(100000);
+  m["ppo"]["E_total"] = Seeds(90000);
+  m["dppoil"][kBoundaryExits] = {0, 0, 0, 0, 0};
+  m["dppoil"][kJain] = {0.60, 0.61, 0.62, 0.61, 0.60};
+  m["ppo"][kJain] = {0.60, 0.61, 0.60, 0.61, 0.60};
+  m["random"][kJain] = {0.40};
+  return m;
+}
+
+TEST(Sensitivity, EveryCellOfTheTable) {
+  ClaimOptions o;
+  o.converge_abs = 400;
+  const auto readings = SensitivityReadings(o);
+  ASSERT_EQ(readings.size(), 6u);
+  EXPECT_EQ(readings[0].label, "far = 10%, m = 0%");
+  EXPECT_EQ(readings[1].label, "far = 10%, m = 0.5%");
+  EXPECT_EQ(readings[2].label, "far = 10%, m = 1%");
+  EXPECT_EQ(readings[3].label, "plain, m = 0%");
+  EXPECT_EQ(readings[5].label, "plain, m = 1%");
+  const std::string C = "confirmed", X = "contradicted", N = "not reproduced";
+  // Columns: far 10% at m = 0, 0.5%, 1%; plain at m = 0, 0.5%, 1%.
+  const std::map<std::string, std::vector<std::string>> expected = {
+      {"C1", {N, N, N, C, C, C}},  // 3% below is below, not far below
+      {"C2", {X, X, X, X, X, X}},  // DDPG's final level significantly above DPPOIL's
+      {"C3", {N, C, C, N, C, C}},  // "not above" holds only with a margin: d = 0 +- 2.3
+      {"C4", {N, N, N, C, C, C}},  // 5% below PPO: markedly only under the plain reading
+      {"C5", {C, C, C, C, C, C}},
+      {"C6", {N, N, N, N, N, N}},  // no difference at all, whatever the margin
+      {"C7", {C, C, C, C, C, C}},
+      {"C8", {X, X, X, X, X, X}},  // MAPPO significantly above PPO
+      {"C9", {C, C, C, C, C, C}},
+  };
+  const auto judged = JudgeSensitivity(SensitivityFigures(), o);
+  ASSERT_EQ(judged.size(), 6u);
+  for (std::size_t r = 0; r < judged.size(); ++r) {
+    ASSERT_EQ(judged[r].size(), 9u);
+    for (const auto& claim : judged[r]) {
+      EXPECT_EQ(claim.VerdictText(), expected.at(claim.id).at(r))
+          << claim.id << " under " << readings[r].label;
+    }
+  }
+  // The headline reading is the column far = 10%, m = 1%: the same verdicts as JudgePaperClaims.
+  const auto headline = JudgePaperClaims(SensitivityFigures(), o);
+  for (std::size_t c = 0; c < headline.size(); ++c) {
+    EXPECT_EQ(headline[c].VerdictText(), judged[2][c].VerdictText()) << headline[c].id;
+  }
+  const std::string table = SensitivityTable(SensitivityFigures(), o);
+  EXPECT_NE(table.find("| claim | far = 10%, m = 0% | far = 10%, m = 0.5% | far = 10%, m = 1% | "
+                       "plain, m = 0% | plain, m = 0.5% | plain, m = 1% |"),
+            std::string::npos)
+      << table;
+  EXPECT_NE(table.find("| C3 | not reproduced | confirmed | confirmed | not reproduced | "
+                       "confirmed | confirmed |"),
+            std::string::npos)
+      << table;
+}
+
+// The claims table says why a part is not reproduced: C1's DDPG parts lie inside the "far"
+// margin, and so does C6's total delay (0 +- 2.3 under its 4 s); C6's average delay (0 +- 0.0122
+// against a margin of 0.00908) lies inside the noise.
+TEST(PaperClaims, TableSaysWhyAPartIsNotReproduced) {
+  ClaimOptions o;
+  o.converge_abs = 400;
+  const std::string table = ClaimsTable(JudgePaperClaims(SensitivityFigures(), o));
+  EXPECT_NE(table.find("m = 1,000: not reproduced (inside the margin)"), std::string::npos)
+      << table;
+  EXPECT_NE(table.find("m = 4: not reproduced (inside the margin)"), std::string::npos) << table;
+  EXPECT_NE(table.find("m = 0.00908: not reproduced (inside the noise)"), std::string::npos)
+      << table;
+  EXPECT_NE(table.find("**contradicted**"), std::string::npos);
+}
+
 }  // namespace uavmec::eval

@@ -84,7 +84,7 @@ TEST_F(Reproduce, TinyBudgetWritesEveryOutputAndResumes) {
   for (int i = 1; i <= 9; ++i) {
     EXPECT_NE(claims.find("| C" + std::to_string(i) + " |"), std::string::npos) << i;
   }
-  EXPECT_NE(claims.find("inconclusive: not run (dppoil)"), std::string::npos);  // C6, C7, C9
+  EXPECT_NE(claims.find("not tested: not run (dppoil)"), std::string::npos);  // C6, C7, C9
 
   // Finished cells are not trained again.
   const auto stamp = fs::last_write_time(out + "/cells/ppo_s1/latest.ckpt");

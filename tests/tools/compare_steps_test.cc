@@ -41,6 +41,10 @@ class TempDir : public ::testing::Test {
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
+  static std::string Slurp(const std::string& path) {
+    std::ifstream in(path);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
   void Write(const std::string& name, const std::string& text) {
     fs::create_directories(fs::path(dir_ + "/" + name).parent_path());
     std::ofstream(dir_ + "/" + name) << text;
@@ -241,6 +245,70 @@ TEST(Aggregate, ShowsTheFirstLearnedMethodElseTheFirstMethod) {
   EXPECT_EQ(c.shown, 0u);
   EXPECT_TRUE(c.learned.empty());
   EXPECT_THROW(Aggregate(job, JobFiles{}), std::invalid_argument);
+}
+
+using FromResultsTest = TempDir;
+
+// results.json read back judges the claims as the job did: the same measurements (every figure
+// results.json carries), the same verdicts, the same results.md; the config is named as given.
+TEST_F(FromResultsTest, RoundTripsAJobsTablesAndVerdicts) {
+  CompareJob job;
+  job.dir = dir_;
+  job.methods = {"random", "ppo", "mappo"};
+  job.seeds = 2;
+  job.episodes = 40;
+  job.source_config = "/somewhere/deploy/configs/paper.pbtxt";
+  JobFiles files;
+  files.methods.push_back({"random", {Baseline()}});
+  files.methods.push_back({"ppo",
+                           {Learned(1, {10, 20, 30, 40}, {0, 5, 9, 10}, 70, 10, 3),
+                            Learned(2, {9, 18, 27, 36, 40}, {2, 2, 2, 4, 6}, 90, 14, 1)}});
+  files.methods.push_back({"mappo",
+                           {Learned(1, {10, 20, 30, 40}, {0, 4, 8, 9}, 70, 11, 2),
+                            Learned(2, {10, 20, 30, 40}, {1, 2, 3, 5}, 90, 13, 2)}});
+  const Comparison c = Aggregate(job, files);
+  WriteResults(job, c);
+  const std::string first = Slurp(dir_ + "/results.md");
+
+  CompareJob again;
+  again.dir = dir_;
+  again.source_config = "deploy/configs/paper.pbtxt";
+  const Comparison back =
+      ComparisonFromResults(dir_ + "/results.json", {{"C2", {"a note"}}}, &again);
+  EXPECT_EQ(again.methods, job.methods);
+  EXPECT_EQ(again.seeds, 2);
+  EXPECT_EQ(again.episodes, 40);
+  EXPECT_EQ(back.bins, 4);
+  EXPECT_EQ(back.learned, c.learned);
+  EXPECT_EQ(back.not_run, c.not_run);
+  EXPECT_EQ(back.options.converge_abs, 4.0);
+  for (const auto& method : {"random", "ppo", "mappo"}) {
+    for (const auto& [figure, values] : back.measured.at(method)) {
+      EXPECT_EQ(values, c.measured.at(method).at(figure)) << method << " " << figure;
+    }
+  }
+  EXPECT_EQ(back.measured.at("random").at(eval::kTrainFinal), (std::vector<double>{2}));
+  ASSERT_EQ(back.claims.size(), c.claims.size());
+  for (std::size_t k = 0; k < c.claims.size(); ++k) {
+    EXPECT_EQ(back.claims[k].VerdictText(), c.claims[k].VerdictText()) << c.claims[k].id;
+  }
+  EXPECT_EQ(back.claims[1].notes, std::vector<std::string>{"a note"});
+  WriteResults(again, back);
+  const std::string second = Slurp(dir_ + "/results.md");
+  EXPECT_NE(second.find("config `deploy/configs/paper.pbtxt`"), std::string::npos) << second;
+  auto body = [](const std::string& md) { return md.substr(md.find("\n\nLearned methods")); };
+  EXPECT_EQ(body(second), body(first));
+}
+
+TEST_F(FromResultsTest, NamesTheFileAndWhatItLacks) {
+  Write("results.json", R"({"episodes": 40, "seeds": 2})");
+  CompareJob job;
+  try {
+    ComparisonFromResults(dir_ + "/results.json", {}, &job);
+    FAIL() << "a results.json without evaluation was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(dir_ + "/results.json: "), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
