@@ -518,6 +518,19 @@ void WriteClaims(const CompareJob& job, const Comparison& c) {
      << ev::FormatNumber(c.options.converge_abs)
      << " episodes) and Jain's index margin (0.02) are the same in every column.\n\n"
      << ev::SensitivityTable(c.measured, c.options);
+  const std::string seeds = ev::SeedsToDecideTable(c.claims);
+  if (!seeds.empty()) {
+    md << "\n## Seeds to decide\n\n"
+          "Each comparison of two learned methods above that is not reproduced inside the noise: "
+          "the verdict its interval tends to as it narrows around the measured d (confirmed or "
+          "contradicted; \"inside the margin\" when d lies where neither can be reached), and "
+          "the seeds per method (as many on both sides) at which d and the measured spread "
+          "would reach it: the distance from d to the edge the interval must clear (0, or the "
+          "margin m) over se(n) at least t_0.975 (p < 0.05 if a new sample measured exactly "
+          "this d and spread), or t_0.975 + t_0.8 (80% power if this d is the true one); "
+          "Welch's df.\n\n"
+       << seeds;
+  }
   WriteText(job.dir + "/claims.md", md.str());
 }
 

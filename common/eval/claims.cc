@@ -7,6 +7,7 @@
 #include <set>
 
 #include "eval/report.h"
+#include "eval/stats.h"
 
 namespace uavmec::eval {
 
@@ -384,6 +385,61 @@ std::string ClaimsTable(const std::vector<ClaimResult>& claims) {
            Join(tests, "<br>") + " | **" + c.VerdictText() + "** |\n";
   }
   return out;
+}
+
+Decision DecisionAt(Relation relation, double d, double m) {
+  Decision out;
+  auto to = [&](Verdict v, double distance) {
+    if (distance > 0) out = {v, distance};
+    return out;
+  };
+  switch (relation) {
+    case Relation::kAbove:
+      return d > 0 ? to(Verdict::kConfirmed, d) : to(Verdict::kContradicted, -d);
+    case Relation::kBelow:
+      return d < 0 ? to(Verdict::kConfirmed, -d) : to(Verdict::kContradicted, d);
+    case Relation::kNotAbove:  // significantly above contradicts first, however little
+      return d > 0 ? to(Verdict::kContradicted, d) : to(Verdict::kConfirmed, m - d);
+    case Relation::kNotBelow:
+      return d < 0 ? to(Verdict::kContradicted, -d) : to(Verdict::kConfirmed, d + m);
+    case Relation::kSameAs:
+      return std::abs(d) < m ? to(Verdict::kConfirmed, m - std::abs(d))
+                             : to(Verdict::kContradicted, std::abs(d) - m);
+    case Relation::kFarBelow:
+      if (d < -m) return to(Verdict::kConfirmed, -m - d);
+      return d > 0 ? to(Verdict::kContradicted, d) : out;
+    case Relation::kZero:
+      break;
+  }
+  return out;
+}
+
+std::string SeedsToDecideTable(const std::vector<ClaimResult>& claims) {
+  std::string rows;
+  auto seeds = [](int n) { return n < 0 ? std::string("-") : FormatNumber(n); };
+  for (const auto& c : claims) {
+    for (const auto& p : c.parts) {
+      if (p.verdict != Verdict::kNotReproduced || p.inside_margin || p.a_values.size() < 2 ||
+          p.b_values.size() < 2 || !p.test.valid) {
+        continue;
+      }
+      const Summary a = Summarize(p.a_values), b = Summarize(p.b_values);
+      const Decision at = DecisionAt(p.cmp.relation, p.test.diff, p.margin);
+      const bool decides = at.towards != Verdict::kNotReproduced;
+      rows += "| " + c.id + " | " + MethodLabel(p.cmp.a) + " " + RelationWords(p.cmp.relation) +
+              " " + MethodLabel(p.cmp.b) + ", " + MetricLabel(p.cmp.metric) + " | " +
+              FormatNumber(p.test.diff) + " | " + FormatNumber(p.margin) + " | " +
+              FormatNumber(a.std) + ", " + FormatNumber(b.std) + " | " +
+              std::to_string(p.a_values.size()) + ", " + std::to_string(p.b_values.size()) + " | " +
+              (decides ? VerdictWord(at.towards) : "inside the margin") + " | " +
+              seeds(decides ? SeedsToDecide(at.distance, a.std, b.std, 0.5) : -1) + " | " +
+              seeds(decides ? SeedsToDecide(at.distance, a.std, b.std, 0.8) : -1) + " |\n";
+    }
+  }
+  if (rows.empty()) return "";
+  return "| claim | comparison | d | m | sd across seeds (first, second) | seeds now | tends to | "
+         "seeds for p < 0.05 | seeds for 80% power |\n|---|---|---|---|---|---|---|---|---|\n" +
+         rows;
 }
 
 std::vector<Reading> SensitivityReadings(const ClaimOptions& base) {

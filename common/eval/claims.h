@@ -21,6 +21,7 @@
 // was not measured, not reproduced if any part is, and confirmed if every part is.
 #pragma once
 
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -102,6 +103,21 @@ std::string FormatNumber(double v);
 
 // The claims table (Markdown): claim, what was measured, the test, the verdict.
 std::string ClaimsTable(const std::vector<ClaimResult>& claims);
+
+// Where a comparison's interval would settle as it narrows around the measured difference d: the
+// verdict it tends to and how far d lies from the edge the interval must clear (0 for above and
+// below, m or -m for the margins). kNotReproduced (distance NaN) when it tends to neither, i.e.
+// to inside the margin: "far below" with -m < d <= 0, "above" with d = 0.
+struct Decision {
+  Verdict towards = Verdict::kNotReproduced;
+  double distance = NAN;
+};
+Decision DecisionAt(Relation relation, double d, double m);
+
+// Every comparison of two learned methods that is not reproduced inside the noise, with the seeds
+// per method its measured difference and spread would need to be decided (SeedsToDecide on
+// DecisionAt's distance: at p < 0.05, and at 80% power), as a Markdown table; empty if none.
+std::string SeedsToDecideTable(const std::vector<ClaimResult>& claims);
 
 // The readings of the sensitivity table: "far" and "markedly" as `base.far_rel` or read plainly
 // (far_rel 0: "far below" is "below"), each under level margins (same_rel) of 0, 0.5% and 1%.

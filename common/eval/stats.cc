@@ -30,6 +30,26 @@ double StudentTQuantile(double p, double df) {
   return boost::math::quantile(boost::math::students_t(df), p);
 }
 
+int SeedsToDecide(double diff, double sd_a, double sd_b, double power, int max_n) {
+  const double va = sd_a * sd_a, vb = sd_b * sd_b;
+  if (diff == 0 || !(va + vb > 0) || !std::isfinite(diff)) return -1;
+  auto decided = [&](int n) {
+    const double qa = va / n, qb = vb / n, se2 = qa + qb;
+    const double df = se2 * se2 / ((qa * qa + qb * qb) / (n - 1));
+    const double need =
+        StudentTQuantile(0.975, df) + (power > 0.5 ? StudentTQuantile(power, df) : 0);
+    return std::abs(diff) / std::sqrt(se2) >= need;
+  };
+  if (!decided(max_n)) return -1;
+  // What is needed falls with n and |diff| / se grows with it: bisect for the first n decided.
+  int lo = 1, hi = max_n;  // decided(hi), and n = lo is below the smallest allowed
+  while (hi - lo > 1) {
+    const int mid = lo + (hi - lo) / 2;
+    (decided(mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
 WelchResult WelchTest(const std::vector<double>& a, const std::vector<double>& b, double level) {
   WelchResult r;
   const Moments ma = MomentsOf(a), mb = MomentsOf(b);

@@ -26,6 +26,14 @@ struct WelchResult {
 WelchResult WelchTest(const std::vector<double>& a, const std::vector<double>& b,
                       double level = 0.95);
 
+// Seeds per method, as many on both sides, at which a difference `diff` between two methods
+// whose seeds spread with standard deviations sd_a and sd_b would be decided by Welch's two-sided
+// test at 95%: the smallest n >= 2 with |diff| / se(n) >= t_{0.975, df(n)} + t_{power, df(n)},
+// se(n) = sqrt((sd_a^2 + sd_b^2) / n) and df(n) Welch's. power 0.5 (t_{0.5} = 0): a sample
+// whose mean difference and spread are exactly these reaches p < 0.05; 0.8: the usual 80% power.
+// -1 when diff is 0, both spreads are 0, or no n up to max_n is enough.
+int SeedsToDecide(double diff, double sd_a, double sd_b, double power, int max_n = 1000000);
+
 // Jain's index (sum x)^2 / (n sum x^2): 1 when every entry is equal, 1/n when one takes all.
 // NaN when every entry is 0 (nothing was shared).
 double JainIndex(const std::vector<double>& x);

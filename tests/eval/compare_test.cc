@@ -85,6 +85,52 @@ TEST(TrailingMean, EachPointIsTheMeanOfTheLastWindowRows) {
   EXPECT_TRUE(TrailingMean({}, 3).empty());
 }
 
+// diff 1, both sd 1: se(n) = sqrt(2 / n) and df = 2 (n - 1). p < 0.05 needs sqrt(n / 2) >=
+// t_{0.975, 2n-2}: n = 8 gives 2 < 2.1448 (14 df), n = 9 gives 2.1213 >= 2.1199 (16 df). 80%
+// power adds t_{0.8}: n = 16 gives 2.8284 < 2.0423 + 0.8538 (30 df), n = 17 gives 2.9155 >=
+// 2.0369 + 0.8530 (32 df).
+TEST(SeedsToDecide, ByHandAtTheEdges) {
+  EXPECT_EQ(SeedsToDecide(1, 1, 1, 0.5), 9);
+  EXPECT_EQ(SeedsToDecide(-1, 1, 1, 0.5), 9);  // the sign does not matter
+  EXPECT_EQ(SeedsToDecide(1, 1, 1, 0.8), 17);
+  // Twice the difference needs about a quarter of the seeds: sqrt(n / 2) * 2 >= t: n = 4
+  // gives 2.828 >= t_{0.975, 6} = 2.447; n = 3 gives 2.449 < t_{0.975, 4} = 2.776.
+  EXPECT_EQ(SeedsToDecide(2, 1, 1, 0.5), 4);
+  EXPECT_EQ(SeedsToDecide(0, 1, 1, 0.5), -1);
+  EXPECT_EQ(SeedsToDecide(1, 0, 0, 0.5), -1);
+  EXPECT_EQ(SeedsToDecide(1e-6, 1, 1, 0.5, 1000), -1);  // beyond max_n
+}
+
+// The distance to the edge each relation's interval must clear, m = 1.
+TEST(DecisionAt, EachRelationTowardsItsEdge) {
+  using R = Relation;
+  using V = Verdict;
+  struct Case {
+    R relation;
+    double d;
+    V towards;
+    double distance;
+  };
+  const Case cases[] = {
+      {R::kAbove, 0.3, V::kConfirmed, 0.3},       {R::kAbove, -0.3, V::kContradicted, 0.3},
+      {R::kBelow, -0.3, V::kConfirmed, 0.3},      {R::kBelow, 0.3, V::kContradicted, 0.3},
+      {R::kNotAbove, 0.3, V::kContradicted, 0.3},  // above, if inside the margin, comes first
+      {R::kNotAbove, -0.3, V::kConfirmed, 1.3},   {R::kNotBelow, -0.3, V::kContradicted, 0.3},
+      {R::kNotBelow, 0.3, V::kConfirmed, 1.3},    {R::kSameAs, -0.25, V::kConfirmed, 0.75},
+      {R::kSameAs, 1.5, V::kContradicted, 0.5},   {R::kFarBelow, -1.5, V::kConfirmed, 0.5},
+      {R::kFarBelow, 0.5, V::kContradicted, 0.5},
+  };
+  for (const auto& c : cases) {
+    const Decision at = DecisionAt(c.relation, c.d, 1.0);
+    EXPECT_EQ(at.towards, c.towards) << static_cast<int>(c.relation) << " d = " << c.d;
+    EXPECT_DOUBLE_EQ(at.distance, c.distance) << static_cast<int>(c.relation) << " d = " << c.d;
+  }
+  // Below, but not far below: the interval tends to inside the margin, no number of seeds decides.
+  EXPECT_EQ(DecisionAt(R::kFarBelow, -0.5, 1.0).towards, V::kNotReproduced);
+  EXPECT_TRUE(std::isnan(DecisionAt(R::kFarBelow, -0.5, 1.0).distance));
+  EXPECT_EQ(DecisionAt(R::kAbove, 0, 1.0).towards, V::kNotReproduced);
+}
+
 TEST(JainIndex, EqualSharesAndOneTakesAll) {
   EXPECT_DOUBLE_EQ(JainIndex({3, 3, 3, 3}), 1.0);
   EXPECT_DOUBLE_EQ(JainIndex({1, 0, 0, 0}), 0.25);
@@ -428,6 +474,13 @@ TEST(PaperClaims, TableSaysWhyAPartIsNotReproduced) {
   EXPECT_NE(table.find("m = 0.00908: not reproduced (inside the noise)"), std::string::npos)
       << table;
   EXPECT_NE(table.find("**contradicted**"), std::string::npos);
+  // Only C6's average delay is inside the noise: d = 0 decides at no number of seeds. C2's
+  // DPPOIL-above-MAPPO and -PPO parts (d = 0 too) lie inside the margin and are left out.
+  const std::string seeds = SeedsToDecideTable(JudgePaperClaims(SensitivityFigures(), o));
+  EXPECT_NE(seeds.find("| C6 | DPPOIL below PPO, average delay (s) | 0 | 0.00908 | 0.008367, "
+                       "0.008367 | 5, 5 | inside the margin | - | - |"),
+            std::string::npos)
+      << seeds;
 }
 
 }  // namespace uavmec::eval

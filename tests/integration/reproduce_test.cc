@@ -85,6 +85,11 @@ TEST_F(Reproduce, TinyBudgetWritesEveryOutputAndResumes) {
     EXPECT_NE(claims.find("| C" + std::to_string(i) + " |"), std::string::npos) << i;
   }
   EXPECT_NE(claims.find("not tested: not run (dppoil)"), std::string::npos);  // C6, C7, C9
+  EXPECT_NE(claims.find("## Sensitivity to the reading"), std::string::npos);
+  // The default config lies in the repository: the tables name it by that path, not this
+  // machine's.
+  EXPECT_NE(claims.find("config `deploy/configs/paper.pbtxt`"), std::string::npos) << claims;
+  EXPECT_EQ(results["config"], "deploy/configs/paper.pbtxt");
 
   // Finished cells are not trained again.
   const auto stamp = fs::last_write_time(out + "/cells/ppo_s1/latest.ckpt");
