@@ -45,8 +45,9 @@ void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state
     // stranger's, and this worker's own is not a peer's.
     if (s.group != static_cast<std::uint32_t>(group_) || s.uav == static_cast<std::uint32_t>(uav_))
       return;
+    // Where the peer can be: its cell, or the area when UAVs fly freely.
     const sim::Bounds b =
-        sim::SubAreaBounds(params_, static_cast<int>(std::min(s.uav, dims_.num_uavs - 1)));
+        sim::FlightBounds(params_, static_cast<int>(std::min(s.uav, dims_.num_uavs - 1)));
     const transport::SampleCheck check =
         transport::CheckUavState(s, dims_, transport::Box{b.x0, b.x1, b.y0, b.y1});
     if (!check.ok()) {

@@ -360,6 +360,7 @@ sim::SimParams ToSimParams(const RunConfig& c) {
   p.observed_sds = s.observed_sds();
   p.observed_uavs = s.observed_uavs() >= 0 ? s.observed_uavs() : std::min(3, s.num_uavs() - 1);
   p.start = s.start() == START_UNIFORM ? sim::StartPosition::kUniform : sim::StartPosition::kCentre;
+  p.free_flight = s.free_flight();
   p.expert_allocation = c.expert().kind() == Expert::EXPERT_REWARD_ALLOCATION
                             ? sim::ExpertAllocation::kRewardOptimal
                             : sim::ExpertAllocation::kProportionalToFmin;

@@ -331,7 +331,10 @@ std::vector<ClaimResult> JudgePaperClaims(const Measurements& m, const ClaimOpti
   claim("C9", "DPPOIL's UAVs do not fly into other UAVs' sub-areas and keep the SDs' service fair",
         {Cmp("dppoil", kBoundaryExits, R::kZero, "", 0),
          Cmp("dppoil", kJain, R::kNotBelow, "ppo", 0, o.jain_abs),
-         Cmp("dppoil", kJain, R::kNotBelow, "random", 0, o.jain_abs)});
+         Cmp("dppoil", kJain, R::kNotBelow, "random", 0, o.jain_abs),
+         // The paper's own fairness: F_total, the sum of f_{m,t} over the served SDs.
+         Cmp("dppoil", "F_total", R::kNotBelow, "ppo", o.same_rel),
+         Cmp("dppoil", "F_total", R::kNotBelow, "random", o.same_rel)});
   note_each(kJain, {"dppoil", "ppo", "mappo", "ddpg", "maddpg", "random", "expert"});
   return claims;
 }

@@ -12,6 +12,10 @@ Bounds SubAreaBounds(const SimParams& p, int uav) {
   return {col * w, row * h, (col + 1) * w, (row + 1) * h};
 }
 
+Bounds FlightBounds(const SimParams& p, int uav) {
+  return p.free_flight ? Bounds{0, 0, p.area_m, p.area_m} : SubAreaBounds(p, uav);
+}
+
 int SubAreaOf(const SimParams& p, const Point& point) {
   const int col = std::clamp(static_cast<int>(point[0] / p.SubAreaWidth()), 0, p.grid_cols - 1);
   const int row = std::clamp(static_cast<int>(point[1] / p.SubAreaHeight()), 0, p.grid_rows - 1);

@@ -19,6 +19,9 @@ struct Bounds {
 // UAV n owns cell (row = n / cols, col = n % cols).
 Bounds SubAreaBounds(const SimParams& p, int uav);
 
+// Where UAV n's flights may end: its cell, or the whole area with free_flight.
+Bounds FlightBounds(const SimParams& p, int uav);
+
 // The cell whose half-open interval contains the point.
 int SubAreaOf(const SimParams& p, const Point& point);
 

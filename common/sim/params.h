@@ -35,6 +35,7 @@ struct SimParams {
   int observed_uavs = 3;  // q, already resolved from -1
   StartPosition start = StartPosition::kCentre;
   std::uint64_t layout_seed = 1;
+  bool free_flight = false;  // flights clipped to the area instead of the UAV's cell
 
   // Physics (section 2).
   double blade_power_w = 79.8563;

@@ -32,6 +32,7 @@ SubAreaBatch::SubAreaBatch(const SimParams& params, const Layout& layout, int ua
       uav_(uav),
       replicas_(replicas),
       bounds_(SubAreaBounds(params, uav)),
+      flight_bounds_(FlightBounds(params, uav)),
       sd_ids_(layout.sds_by_uav.at(uav)) {
   for (int id : sd_ids_) sd_pos_.push_back(layout.sds[id]);
   const int n = num_sds();
@@ -243,8 +244,9 @@ void SubAreaBatch::Step(const float* a1, const float* a2) {
     rec.theta = kPi * (u0 + 1.0);
     rec.d_cmd = params_.max_flight_m * (u1 + 1.0) / 2.0;
     const Point& p = pos_[r];
-    const Point next = {std::clamp(p[0] + rec.d_cmd * std::cos(rec.theta), bounds_.x0, bounds_.x1),
-                        std::clamp(p[1] + rec.d_cmd * std::sin(rec.theta), bounds_.y0, bounds_.y1)};
+    const Bounds& fly = flight_bounds_;
+    const Point next = {std::clamp(p[0] + rec.d_cmd * std::cos(rec.theta), fly.x0, fly.x1),
+                        std::clamp(p[1] + rec.d_cmd * std::sin(rec.theta), fly.y0, fly.y1)};
     rec.distance = Distance(next[0] - p[0], next[1] - p[1]);
     const double power = PropulsionPower(params_, rec.distance / params_.slot_s);
     rec.e_move = power * params_.slot_s;

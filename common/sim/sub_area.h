@@ -130,6 +130,7 @@ class SubAreaBatch {
   Channel channel_;
   int uav_, replicas_;
   Bounds bounds_;
+  Bounds flight_bounds_;  // where a flight may end: bounds_, or the area with free_flight
   std::vector<int> sd_ids_;
   std::vector<Point> sd_pos_;
   int ranked_;  // how many nearest SDs get rates: max(K, S)

@@ -330,6 +330,9 @@ TEST(PaperClaims, VerdictsOnSyntheticMeasurements) {
   m["dppoil"][kJain] = {0.60, 0.61, 0.62, 0.61, 0.60};
   m["ppo"][kJain] = {0.60, 0.61, 0.60, 0.61, 0.60};
   m["random"][kJain] = {0.40};
+  m["dppoil"]["F_total"] = Seeds(400);
+  m["ppo"]["F_total"] = Seeds(398);
+  m["random"]["F_total"] = {200};
   ClaimOptions o;
   o.converge_abs = 400;
   const auto claims = JudgePaperClaims(m, o);
@@ -410,6 +413,11 @@ Measurements SensitivityFigures() {
   m["dppoil"][kJain] = {0.60, 0.61, 0.62, 0.61, 0.60};
   m["ppo"][kJain] = {0.60, 0.61, 0.60, 0.61, 0.60};
   m["random"][kJain] = {0.40};
+  // F_total (the paper's fairness): DPPOIL 1 below PPO's 400, d = -1 +- 2.3, so "not below"
+  // (lo > -m) holds at m = 1% (4) and not at 0.5% (2) or 0; Random's 200 far below.
+  m["dppoil"]["F_total"] = Seeds(399);
+  m["ppo"]["F_total"] = Seeds(400);
+  m["random"]["F_total"] = {200};
   return m;
 }
 
@@ -434,7 +442,7 @@ TEST(Sensitivity, EveryCellOfTheTable) {
       {"C6", {N, N, N, N, N, N}},  // no difference at all, whatever the margin
       {"C7", {C, C, C, C, C, C}},
       {"C8", {X, X, X, X, X, X}},  // MAPPO significantly above PPO
-      {"C9", {C, C, C, C, C, C}},
+      {"C9", {N, N, C, N, N, C}},  // F_total 1 below PPO's 400: not below only at m = 1%
   };
   const auto judged = JudgeSensitivity(SensitivityFigures(), o);
   ASSERT_EQ(judged.size(), 6u);

@@ -190,6 +190,51 @@ TEST_F(OneUavTest, PositionsAreClippedToTheSubAreaAndEnergyUsesTheFlownDistance)
   EXPECT_NEAR(sub.record(0).theta, 2 * 3.14159265358979323846, 1e-12);
 }
 
+// scenario.free_flight: the same flights end where they were aimed, out of the cell, clipped only
+// by the area: 400 m west from (250, 250) to x = 0 (the area's edge too), then 400 m east to
+// (400, 250) and 400 m further to (800, 250), inside UAV 1's cell [500, 1000) x [0, 500). The
+// UAV still serves only its own cell's SDs: from (800, 250) its SD at (100, 100) is out of
+// reach, so nothing connects; the observation places it 800 / 500 = 1.6 cell widths east.
+TEST_F(OneUavTest, FreeFlightLeavesTheCellAndServesOnlyTheOwnCellsSds) {
+  SimParams p;
+  p.max_flight_m = 400;
+  p.free_flight = true;
+  params_ = p;
+  layout_ = MakeLayout(p, {{100, 100}, {900, 100}});
+  SubAreaBatch sub(p, layout_, 0, 1);
+  sub.Reset(1, &kEpisode0);
+  const float west_full[2] = {0.0f, 1.0f};
+  const float east_full[2] = {-1.0f, 1.0f};  // theta = 0, d = d_max
+  sub.Step(west_full, AllTo(p, 4).data());
+  EXPECT_DOUBLE_EQ(sub.position(0)[0], 0.0);
+  sub.Step(east_full, AllTo(p, 4).data());
+  EXPECT_NEAR(sub.position(0)[0], 400.0, 1e-9);
+  sub.Step(east_full, AllTo(p, 4).data());
+  EXPECT_NEAR(sub.position(0)[0], 800.0, 1e-9);
+  EXPECT_NEAR(sub.position(0)[1], 250.0, 1e-9);
+  EXPECT_NEAR(sub.record(0).distance, 400.0, 1e-9);
+  EXPECT_EQ(SubAreaOf(p, sub.position(0)), 1);
+  const double all[8] = {800, 250, 750, 250, 250, 750, 750, 750};
+  std::vector<float> obs(p.ObsDim());
+  sub.Observe(all, obs.data());
+  EXPECT_NEAR(obs[0], 1.6f, 1e-6);
+  EXPECT_NEAR(obs[1], 0.5f, 1e-6);
+  sub.Step(kHover, AllTo(p, 4).data());
+  EXPECT_EQ(sub.record(0).num_connected, 0);
+  // Without the option the same flights stay in the cell.
+  p.free_flight = false;
+  SubAreaBatch clipped(p, layout_, 0, 1);
+  clipped.Reset(1, &kEpisode0);
+  clipped.Step(west_full, AllTo(p, 4).data());
+  clipped.Step(east_full, AllTo(p, 4).data());
+  clipped.Step(east_full, AllTo(p, 4).data());
+  EXPECT_DOUBLE_EQ(clipped.position(0)[0], 500.0);
+  EXPECT_EQ(FlightBounds(p, 1).x0, 500.0);
+  p.free_flight = true;
+  EXPECT_EQ(FlightBounds(p, 1).x0, 0.0);
+  EXPECT_EQ(FlightBounds(p, 1).x1, 1000.0);
+}
+
 // A slot built by hand (docs/model.md sections 2, 3, 6) where no constant is a default: the hand
 // channel (R = 8 Mbit/s below the UAV), fixed tasks (f_min = 8e9 / 3), S = 2, f_max = 10 GHz,
 // kappa = 2e-28, Gamma_ref = 4, lambda = 2 over T = 10 slots, tau = 4 s, d_max = 80 m (v_max =
