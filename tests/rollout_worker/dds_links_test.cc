@@ -82,6 +82,37 @@ TEST_F(DdsLinks, AWorkerOfGroupOneReceivesNoStateOfGroupZero) {
   EXPECT_EQ(g0u0.samples_taken(), kSent);
 }
 
+// UAV 1 at (100, 100), in UAV 0's cell: outside its own, so dropped as a bad sample when flights
+// are clipped to the cell, and a peer's state like any other with scenario.free_flight.
+TEST_F(DdsLinks, APeerOutsideItsCellIsAcceptedOnlyWithFreeFlight) {
+  for (const bool free : {false, true}) {
+    sim::SimParams p = params_;
+    p.free_flight = free;
+    const std::string run = run_ + (free ? "-free" : "-clip");
+    transport::RunSession a(run, domain_), b(run, domain_);
+    DdsStateLink u0(a, run, p, dims_, 0, 0, &logged_);
+    DdsStateLink u1(b, run, p, dims_, 0, 1, &logged_);
+    u0.WaitForPeers(1);
+    u1.WaitForPeers(1);
+    constexpr int kSent = 3;
+    for (int slot = 0; slot < kSent; ++slot) {
+      u1.Send(7, static_cast<std::uint32_t>(slot), {100.0, 100.0});
+      std::this_thread::sleep_for(10ms);
+    }
+    int accepted = 0;
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (u0.samples_taken() < kSent && std::chrono::steady_clock::now() < deadline) {
+      u0.WaitForData(50'000'000);
+      u0.Receive([&](const PeerState& s) {
+        EXPECT_DOUBLE_EQ(s.positions[0], 100.0);
+        ++accepted;
+      });
+    }
+    EXPECT_EQ(u0.samples_taken(), kSent) << "free_flight " << free;
+    EXPECT_EQ(accepted, free ? kSent : 0) << "free_flight " << free;
+  }
+}
+
 TEST_F(DdsLinks, AWorkerOfUavTwoReceivesNoWeightsOfUavZero) {
   transport::RunSession learner(run_, domain_), w0(run_, domain_), w2(run_, domain_);
   DdsLearnerLink uav0(w0, cfg_, dims_, run_, 0, 0, &logged_);
