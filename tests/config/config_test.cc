@@ -458,7 +458,7 @@ TEST(Config, ToSimParamsCarriesEveryModelField) {
       altitude_m: 110 max_flight_m: 140 uav_cpu_hz: 1.5e10 sd_tx_power_w: 0.2
       task_bits_min: 2e6 task_bits_max: 6e6 cycles_per_bit_min: 600 cycles_per_bit_max: 1600
       deadline_s_min: 1.5 deadline_s_max: 4.5 coverage_radius_m: 130 max_served: 3
-      observed_sds: 9 observed_uavs: 1 start: START_UNIFORM layout_seed: 99
+      observed_sds: 9 observed_uavs: 1 start: START_UNIFORM layout_seed: 99 free_flight: true
     }
     physics {
       blade_power_w: 81 induced_power_w: 89 tip_speed_mps: 121 hover_induced_velocity_mps: 4.1
@@ -501,6 +501,7 @@ TEST(Config, ToSimParamsCarriesEveryModelField) {
       {"observed_uavs", double(p.observed_uavs), 1},
       {"start", p.start == sim::StartPosition::kUniform ? 1.0 : 0.0, 1},
       {"layout_seed", double(p.layout_seed), 99},
+      {"free_flight", p.free_flight ? 1.0 : 0.0, 1},
       {"blade_power_w", p.blade_power_w, 81},
       {"induced_power_w", p.induced_power_w, 89},
       {"tip_speed_mps", p.tip_speed_mps, 121},
