@@ -84,7 +84,12 @@ TEST_F(Reproduce, TinyBudgetWritesEveryOutputAndResumes) {
   for (int i = 1; i <= 9; ++i) {
     EXPECT_NE(claims.find("| C" + std::to_string(i) + " |"), std::string::npos) << i;
   }
-  EXPECT_NE(claims.find("inconclusive: not run (dppoil)"), std::string::npos);  // C6, C7, C9
+  EXPECT_NE(claims.find("not tested: not run (dppoil)"), std::string::npos);  // C6, C7, C9
+  EXPECT_NE(claims.find("## Sensitivity to the reading"), std::string::npos);
+  // The default config lies in the repository: the tables name it by that path, not this
+  // machine's.
+  EXPECT_NE(claims.find("config `deploy/configs/paper.pbtxt`"), std::string::npos) << claims;
+  EXPECT_EQ(results["config"], "deploy/configs/paper.pbtxt");
   // Each cell's floor figures from its learner_summary.json, and the job's: its FLOP over the
   // rate times the cores, against the training phase's wall time.
   const auto& floor = results["floor"];
