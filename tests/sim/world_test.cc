@@ -183,8 +183,13 @@ TEST(World, ObservationBoundsFollowTheLayoutOfSectionFive) {
   p.observed_sds = 1;
   p.observed_uavs = 1;
   const ObservationRange b = ObservationBounds(p);
-  EXPECT_EQ(b.lo, (std::vector<float>{0, 0, 0, -1, -1, 0, 0, 0, 0, 0, -1, -1, 0}));
-  EXPECT_EQ(b.hi, std::vector<float>(13, 1.0f));
+  constexpr float kLo[] = {0, 0, 0, -1, -1, 0, 0, 0, 0, 0, -1, -1, 0};
+  ASSERT_EQ(b.lo.size(), 13u);
+  ASSERT_EQ(b.hi.size(), 13u);
+  for (size_t i = 0; i < 13; ++i) {
+    EXPECT_EQ(b.lo[i], kLo[i]) << "component " << i;
+    EXPECT_EQ(b.hi[i], 1.0f) << "component " << i;
+  }
 }
 
 TEST(World, LayoutAssignsEverySdToTheCellThatContainsIt) {
