@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cstring>
+#include <string>
 #include <vector>
 
 #include "base/clock.h"
@@ -21,6 +23,10 @@ namespace {
 constexpr std::int64_t kRefillWaitNs = 3'000'000'000;
 constexpr std::int64_t kRefillIntervalNs = 200'000'000;
 constexpr dds_duration_t kPollSlice = DDS_MSECS(20);
+// How long the last status ("done") gets on the wire before the writer goes: the writer's and the
+// participant's deletion travel on the reliable discovery path, and a reader that processes them
+// first drops the best-effort sample still on its way.
+constexpr dds_duration_t kLastStatusLinger = DDS_MSECS(200);
 
 // Samples [begin, begin + count) of `all` as one message's worth.
 rl::ExpertSamples Slice(const rl::ExpertSamples& all, int begin, int count) {
@@ -50,13 +56,17 @@ class ExpertGenerator {
         layout_(sim::Layout::Generate(params_)),
         seed_(HashSeed({cfg.run().seed(), 0xe4e7u})),
         batch_(o.batch_episodes > 0 ? o.batch_episodes : static_cast<int>(info.replicas)),
+        run_(info.run_id),
+        process_id_(transport::ProcessId("expert")),
         writer_(session.publisher()),
+        status_writer_(session.publisher()),
         watch_(session),
         wait_(transport::LearnerConfig(info).run().stall_timeout_s(),
-              {nullptr, [this] { return watch_.SilentFor(); }}),
+              {[this] { PublishStatus(); }, [this] { return watch_.SilentFor(); }}),
         seq_(params_.num_uavs, 0),
         published_(params_.num_uavs, 0) {
     watch_.Follow(info.incarnation);
+    Enter("matching");
   }
 
   // `buffer_episodes` is the learner's gail.expert_buffer_episodes.
@@ -68,11 +78,13 @@ class ExpertGenerator {
       wait_.Waiting(match_since, "the learner's ExpertSamples reader to match");
     }
     wait_.Done();
+    Enter("filling");
     // Exactly the learner's buffer first, episodes 0..B-1 as --inprocess uses: a ring that keeps
     // the newest samples would otherwise hold whatever arrived last, and a sync run would not
     // repeat.
     Publish(rl::CollectExpertSamples(params_, layout_, batch_, seed_, 0, buffer_episodes));
-    std::int64_t episode = buffer_episodes;
+    std::int64_t episode = episodes_ = buffer_episodes;
+    Enter("refilling");
     std::int64_t next_refill = MonotonicNs() + kRefillWaitNs;
     const std::int64_t refill_since = MonotonicNs();
     while (!Done()) {
@@ -80,17 +92,46 @@ class ExpertGenerator {
       if (MonotonicNs() >= next_refill) {
         Publish(rl::CollectExpertSamples(params_, layout_, batch_, seed_, episode, batch_));
         episode += batch_;
+        episodes_ = episode;
         next_refill = MonotonicNs() + kRefillIntervalNs;
       }
       dds_sleepfor(kPollSlice);
     }
+    wait_.Done();
+    Enter("done");
     spdlog::info(
         "done after {} episodes ({} messages to uav 0): {}", episode, seq_[0],
         watch_.expert_full() ? "the learner's expert buffer is full" : "--max-samples reached");
+    dds_sleepfor(kLastStatusLinger);
     return process::kExitOk;
   }
 
  private:
+  // A new phase of the loop, logged and published at once (the monitor shows it).
+  void Enter(const char* state) {
+    state_ = state;
+    spdlog::info("{}: {} episodes, {} messages, {} samples sent", state_, episodes_, batches_,
+                 samples_);
+    wait_.PublishStatus();
+  }
+
+  void PublishStatus() {
+    uavmec_ExpertStatus s;
+    std::memset(&s, 0, sizeof s);
+    transport::CopyString(s.process_id, sizeof s.process_id, process_id_);
+    transport::CopyString(s.run_id, sizeof s.run_id, run_);
+    s.incarnation = watch_.followed();
+    s.learner_samples = watch_.expert_samples();
+    s.learner_capacity = watch_.expert_capacity();
+    s.learner_full = watch_.expert_full();
+    s.episodes = static_cast<std::uint32_t>(episodes_);
+    s.batches = static_cast<std::uint32_t>(batches_);
+    s.samples = static_cast<std::uint64_t>(samples_);
+    transport::CopyString(s.state, sizeof s.state, state_);
+    transport::CopyString(s.waiting_for, sizeof s.waiting_for, wait_.waiting_for());
+    status_writer_.Write(s);
+  }
+
   // True once the learner is full or every uav has its --max-samples.
   bool Done() {
     watch_.Poll();
@@ -123,6 +164,10 @@ class ExpertGenerator {
         ++seq_[u];
         published_[u] += count;
         begin += static_cast<int>(count);
+        ++batches_;
+        samples_ += count;
+        // Every message, so that the status never lags what the learner may have received.
+        PublishStatus();
       }
     }
   }
@@ -132,11 +177,15 @@ class ExpertGenerator {
   const sim::Layout layout_;
   const std::uint64_t seed_;
   const int batch_;
+  const std::string run_, process_id_;
   transport::Writer<uavmec_ExpertSamples> writer_;
+  transport::Writer<uavmec_ExpertStatus> status_writer_;
   transport::LearnerWatch watch_;
   process::WaitPolicy wait_;
   std::vector<std::uint32_t> seq_;
   std::vector<std::int64_t> published_;
+  std::int64_t episodes_ = 0, batches_ = 0, samples_ = 0;
+  std::string state_;
 };
 
 }  // namespace

@@ -71,6 +71,7 @@ int Status(const Options& o) {
   const auto subscriber = SubscriberFor(participant, o.run);
   transport::Reader<uavmec_LearnerStatus> learners(*subscriber);
   transport::Reader<uavmec_WorkerStatus> workers(*subscriber);
+  transport::Reader<uavmec_ExpertStatus> experts(*subscriber);
   monitor::StatusBoard board;
   std::map<dds_instance_handle_t, std::string> process_of;
   const bool tty = !o.plain && isatty(STDOUT_FILENO);
@@ -94,6 +95,13 @@ int Status(const Options& o) {
         [&](const uavmec_WorkerStatus& s, const dds_sample_info_t& info) {
           process_of[info.instance_handle] = s.process_id;
           board.OnWorker(s, uavmec::MonotonicS());
+        },
+        gone);
+    TakeWithStates<uavmec_ExpertStatus>(
+        experts.handle(),
+        [&](const uavmec_ExpertStatus& s, const dds_sample_info_t& info) {
+          process_of[info.instance_handle] = s.process_id;
+          board.OnExpert(s, uavmec::MonotonicS());
         },
         gone);
     const double now = uavmec::MonotonicS();
@@ -154,6 +162,7 @@ int EchoTopic(const Options& o) {
   if (t == "RunInfo") return Echo<uavmec_RunInfo>(o, false, whole);
   if (t == "LearnerStatus") return Echo<uavmec_LearnerStatus>(o, false, whole);
   if (t == "WorkerStatus") return Echo<uavmec_WorkerStatus>(o, false, whole);
+  if (t == "ExpertStatus") return Echo<uavmec_ExpertStatus>(o, false, whole);
   if (t == "PolicyWeights") return Echo<uavmec_PolicyWeights>(o, false, summary);
   if (t == "UavState") return Echo<uavmec_UavState>(o, true, whole);
   if (t == "Trajectory") return Echo<uavmec_Trajectory>(o, true, summary);
@@ -182,7 +191,8 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   list->add_flag("--json", o.json, "The listing as one JSON object");
   CLI::App* status = app.add_subcommand(
-      "status", "Live table of the learners and workers, refreshed every --interval seconds");
+      "status",
+      "Live table of the learners, workers and experts, refreshed every --interval seconds");
   common(status);
   status->add_flag("--plain", o.plain,
                    "Print each table below the last (default when stdout "
@@ -196,11 +206,11 @@ int Run(int argc, char** argv) {
   CLI::App* echo = app.add_subcommand("echo", "Print the samples of one topic as JSON");
   common(echo);
   echo->add_option("topic", o.topic,
-                   "RunInfo, LearnerStatus, WorkerStatus, PolicyWeights, "
+                   "RunInfo, LearnerStatus, WorkerStatus, ExpertStatus, PolicyWeights, "
                    "Trajectory, ExpertSamples or UavState")
       ->required()
-      ->check(CLI::IsMember({"RunInfo", "LearnerStatus", "WorkerStatus", "PolicyWeights",
-                             "Trajectory", "ExpertSamples", "UavState"}));
+      ->check(CLI::IsMember({"RunInfo", "LearnerStatus", "WorkerStatus", "ExpertStatus",
+                             "PolicyWeights", "Trajectory", "ExpertSamples", "UavState"}));
   echo->add_flag("--json", o.json, "One JSON object per line (default: indented)");
   echo->add_option("--count", o.count, "Stop after this many samples (0: no limit)")
       ->check(CLI::Range(0LL, 1000000000LL));

@@ -109,6 +109,20 @@ nlohmann::ordered_json ToJson(const uavmec_WorkerStatus& s) {
           {"waiting_for", s.waiting_for}};
 }
 
+nlohmann::ordered_json ToJson(const uavmec_ExpertStatus& s) {
+  return {{"process_id", s.process_id},
+          {"run_id", s.run_id},
+          {"incarnation", transport::IncarnationText(s.incarnation)},
+          {"learner_samples", s.learner_samples},
+          {"learner_capacity", s.learner_capacity},
+          {"learner_full", s.learner_full},
+          {"episodes", s.episodes},
+          {"batches", s.batches},
+          {"samples", s.samples},
+          {"state", s.state},
+          {"waiting_for", s.waiting_for}};
+}
+
 nlohmann::ordered_json ToJson(const uavmec_UavState& s) {
   return {{"group", s.group}, {"uav", s.uav},           {"episode", s.episode},
           {"slot", s.slot},   {"replicas", s.replicas}, {"positions", Array(s.positions)}};

@@ -13,6 +13,7 @@ namespace uavmec::monitor {
 nlohmann::ordered_json ToJson(const uavmec_RunInfo& s);
 nlohmann::ordered_json ToJson(const uavmec_LearnerStatus& s);
 nlohmann::ordered_json ToJson(const uavmec_WorkerStatus& s);
+nlohmann::ordered_json ToJson(const uavmec_ExpertStatus& s);
 nlohmann::ordered_json ToJson(
     const uavmec_UavState& s);  // whole: positions are 2 x replicas doubles
 nlohmann::ordered_json Summary(const uavmec_Trajectory& s);

@@ -67,6 +67,12 @@ void StatusBoard::OnWorker(const uavmec_WorkerStatus& s, double now_s) {
   workers_[id] = s;
 }
 
+void StatusBoard::OnExpert(const uavmec_ExpertStatus& s, double now_s) {
+  const std::string id = s.process_id;
+  seen_[id] = Seen{now_s, false};
+  experts_[id] = s;
+}
+
 void StatusBoard::OnLost(const std::string& process_id) {
   const auto it = seen_.find(process_id);
   if (it != seen_.end()) it->second.lost = true;
@@ -126,6 +132,27 @@ std::string StatusBoard::Render(double now_s) const {
                   State(seen, now_s).c_str(), w.run_id, w.group, w.uav, HostOf(id).c_str(),
                   w.version, w.batches, w.timeouts, now_s - seen.last_s,
                   w.waiting_for[0] ? w.waiting_for : "-");
+    o << line;
+  }
+  std::vector<std::pair<std::string, std::string>> expert_order;
+  for (const auto& [id, e] : experts_) expert_order.emplace_back(e.run_id, id);
+  std::sort(expert_order.begin(), expert_order.end());
+  o << "experts: " << experts_.size() << "\n";
+  if (!experts_.empty()) {
+    std::snprintf(line, sizeof line, "  %-5s %-16s %-16s %-9s %8s %10s %8s %15s %9s  %s\n", "state",
+                  "run", "host", "doing", "messages", "samples", "episodes", "learner buffer",
+                  "seen(s)", "waiting for");
+    o << line;
+  }
+  for (const auto& [run, id] : expert_order) {
+    const uavmec_ExpertStatus& e = experts_.at(id);
+    const Seen& seen = seen_.at(id);
+    const std::string buffer = std::to_string(e.learner_samples) + "/" +
+                               std::to_string(e.learner_capacity) + (e.learner_full ? " full" : "");
+    std::snprintf(line, sizeof line, "  %-5s %-16s %-16s %-9s %8u %10llu %8u %15s %9.1f  %s\n",
+                  State(seen, now_s).c_str(), e.run_id, HostOf(id).c_str(), e.state, e.batches,
+                  static_cast<unsigned long long>(e.samples), e.episodes, buffer.c_str(),
+                  now_s - seen.last_s, e.waiting_for[0] ? e.waiting_for : "-");
     o << line;
   }
   return o.str();

@@ -1,5 +1,6 @@
-// What `uavmec_monitor status` shows: the learners and workers of a domain (or run) as a table,
-// fed from LearnerStatus and WorkerStatus samples and from their liveliness. Plain data in, text
+// What `uavmec_monitor status` shows: the learners, workers and expert generators of a domain (or
+// run) as a table, fed from LearnerStatus, WorkerStatus and ExpertStatus samples and from their
+// liveliness. Plain data in, text
 // out: unit-tested without DDS.
 #pragma once
 
@@ -12,7 +13,7 @@
 namespace uavmec::monitor {
 
 // A process not heard for this long is shown as "quiet" (the learner publishes 4x a second, a
-// worker after every batch and every second while it waits).
+// worker after every batch, the expert after every message, both every second while they wait).
 inline constexpr double kQuietS = 3;
 // Episodes per second are measured over at least this long a window.
 inline constexpr double kRateWindowS = 2;
@@ -22,13 +23,16 @@ class StatusBoard {
   // `now_s` is any monotonic clock in seconds, the same for every call.
   void OnLearner(const uavmec_LearnerStatus& s, double now_s);
   void OnWorker(const uavmec_WorkerStatus& s, double now_s);
+  void OnExpert(const uavmec_ExpertStatus& s, double now_s);
   // The process's status writer lost its liveliness (killed, or cut off past the lease): it is
   // shown LOST until a sample of it arrives again.
   void OnLost(const std::string& process_id);
 
   // The table: a learner section (run, process, version, episodes, ep/s, policy lag, expert
   // buffer, drops by cause, state) and a worker section (run, group, uav, host, version,
-  // batches, peer timeouts, last seen, state), sorted by run, group and uav.
+  // batches, peer timeouts, last seen, state), sorted by run, group and uav, and an expert section
+  // (run, host, what it does, messages and samples sent, episodes, the learner's buffer as it
+  // heard of it, last seen, state), sorted by run and process.
   std::string Render(double now_s) const;
 
   // "live", "quiet" or "LOST" for a process seen, "" for one never seen.
@@ -53,6 +57,7 @@ class StatusBoard {
   std::map<std::string, Seen> seen_;
   std::map<std::string, LearnerRow> learners_;
   std::map<std::string, uavmec_WorkerStatus> workers_;
+  std::map<std::string, uavmec_ExpertStatus> experts_;
 };
 
 // The host of a "role@host:pid" process id ("?" when it has none).

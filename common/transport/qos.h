@@ -88,7 +88,8 @@ Qos UavStateReaderQos(dds_duration_t deadline = kUavStateDeadline);
 Qos RunInfoWriterQos();
 Qos RunInfoReaderQos();
 
-// LearnerStatus / WorkerStatus: best-effort, keep-last 1, automatic liveliness kLivelinessLease.
+// LearnerStatus / WorkerStatus / ExpertStatus: best-effort, keep-last 1, automatic liveliness
+// kLivelinessLease.
 // Monitors must read them best-effort too (a reliable reader does not match a best-effort writer).
 Qos StatusWriterQos();
 Qos StatusReaderQos();

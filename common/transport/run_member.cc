@@ -132,6 +132,7 @@ void LearnerWatch::Follow(uint64_t incarnation) {
   following_ = true;
   incarnation_ = incarnation;
   finished_ = expert_full_ = false;
+  expert_samples_ = expert_capacity_ = 0;
   waiting_batch_ = -1;
   missing_.clear();
   last_heard_ns_ = MonotonicNs();
@@ -144,6 +145,8 @@ void LearnerWatch::Poll() {
     last_heard_ns_ = MonotonicNs();
     if (s.finished) finished_ = true;
     expert_full_ = s.expert_full;
+    expert_samples_ = s.expert_samples;
+    expert_capacity_ = s.expert_capacity;
     waiting_batch_ = s.waiting_batch;
     const auto missing = View(s.missing);
     missing_.assign(missing.begin(), missing.begin() + missing.size);

@@ -78,6 +78,9 @@ class LearnerWatch {
   void Poll();
   bool finished() const { return finished_; }
   bool expert_full() const { return expert_full_; }
+  // The followed learner's expert buffer fill as last heard (0 / 0 before any status).
+  uint32_t expert_samples() const { return expert_samples_; }
+  uint32_t expert_capacity() const { return expert_capacity_; }
   // Seconds since the followed learner's status was last taken (or since construction / the
   // last Rearm).
   double SilentFor() const;
@@ -100,6 +103,7 @@ class LearnerWatch {
   int64_t last_heard_ns_;
   bool finished_ = false;
   bool expert_full_ = false;
+  uint32_t expert_samples_ = 0, expert_capacity_ = 0;
   int64_t waiting_batch_ = -1;
   std::vector<uint32_t> missing_;
 };

@@ -31,6 +31,7 @@ UAVMEC_TOPIC(UavState, "UavState", UavStateWriterQos, UavStateReaderQos)
 UAVMEC_TOPIC(RunInfo, "RunInfo", RunInfoWriterQos, RunInfoReaderQos)
 UAVMEC_TOPIC(LearnerStatus, "LearnerStatus", StatusWriterQos, StatusReaderQos)
 UAVMEC_TOPIC(WorkerStatus, "WorkerStatus", StatusWriterQos, StatusReaderQos)
+UAVMEC_TOPIC(ExpertStatus, "ExpertStatus", StatusWriterQos, StatusReaderQos)
 
 #undef UAVMEC_TOPIC
 

@@ -28,7 +28,7 @@ role_publish() {
   case "$1" in
     learner) echo "PolicyWeights RunInfo LearnerStatus" ;;
     worker) echo "Trajectory UavState WorkerStatus" ;;
-    expert) echo "ExpertSamples" ;;
+    expert) echo "ExpertSamples ExpertStatus" ;;
     monitor) echo "" ;;
   esac
 }
@@ -37,7 +37,7 @@ role_subscribe() {
     learner) echo "Trajectory ExpertSamples WorkerStatus LearnerStatus" ;;
     worker) echo "PolicyWeights RunInfo UavState LearnerStatus" ;;
     expert) echo "RunInfo LearnerStatus" ;;
-    monitor) echo "RunInfo LearnerStatus WorkerStatus" ;;
+    monitor) echo "RunInfo LearnerStatus WorkerStatus ExpertStatus" ;;
   esac
 }
 

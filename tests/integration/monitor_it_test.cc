@@ -1,8 +1,12 @@
 // uavmec_monitor against a real run: list shows every process with its endpoints, status every
-// worker and marks a killed one LOST within the liveliness lease, echo prints samples as JSON.
+// worker and marks a killed one LOST within the liveliness lease, echo prints samples as JSON;
+// status shows the expert generator with its figures, and LOST once it is killed.
 #include <signal.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -147,6 +151,124 @@ TEST_F(Monitor, ListStatusAndEchoSeeTheRunAndAKilledWorkerTurnsLost) {
                                   << status->Log();
   learner->Signal(SIGTERM);
   for (int u = 0; u < 3; ++u) workers[u]->Signal(SIGTERM);
+}
+
+// The expert in `status`, with figures that can be counted by hand. 2000 episodes of 10 slots
+// are 20000 samples per UAV, 5 messages of at most 4096 each, 20 in all. First a whole fill: the
+// expert's last row and its last ExpertStatus say done, 20 messages, 80000 samples, and the
+// learner's buffer full as it heard it, and the learner received those 80000 samples. Then an
+// expert whose learner stops (SIGSTOP) as soon as its reader matched: the first message goes
+// out, the second blocks (unacknowledged, the first fills the writer's history), and the expert
+// waits, live, until it is killed -9: LOST within the lease plus a refresh.
+TEST_F(Monitor, StatusShowsTheExpertWithItsFiguresAndAKilledOneTurnsLost) {
+  const std::string cfg = dir() + "/expert.pbtxt";
+  std::ofstream(cfg) << "network { hidden: 32 } gail { expert_buffer_episodes: 2000 } "
+                        "run { replicas: 4 episodes: 1000000 } scenario { slots: 10 }\n";
+  auto status = Run({"status", "--plain", "--interval", "0.5", "--duration", "90"}, "status.log");
+  auto echo = Run({"echo", "ExpertStatus", "--json", "--duration", "90"}, "echo_es.log");
+  auto expert = [&](const std::string& log) {
+    return std::make_unique<testing::Process>(
+        std::vector<std::string>{Bin("uavmec_expert"), "--config", cfg, "--run", run_, "--domain",
+                                 std::to_string(domain_)},
+        dir() + "/" + log);
+  };
+  // Columns: state, run, host, doing, messages, samples, episodes, learner buffer, seen, waiting.
+  auto last_row = [&](const std::string& state, const std::string& doing,
+                      const std::string& messages) {
+    std::vector<std::string> last;
+    for (const auto& line : Lines(status->Log())) {
+      const auto w = Words(line);
+      if (w.size() >= 9 && w[0] == state && w[1] == run_ && w[3] == doing && w[4] == messages) {
+        last = w;
+      }
+    }
+    return last;
+  };
+  char host[64] = "";
+  gethostname(host, sizeof host - 1);
+
+  auto learner = Learner(cfg, "dppoil", {}, dir() + "/run1");
+  auto whole = expert("expert1.log");
+  ExpectExit(*whole, 0, 60s, "expert");
+  ASSERT_TRUE(testing::WaitFor([&] { return !last_row("LOST", "done", "20").empty(); }, 5s))
+      << status->Log() << whole->Log();
+  learner->Signal(SIGTERM);
+  ExpectExit(*learner, 0, 30s, "learner");
+  {
+    const auto w = last_row("LOST", "done", "20");
+    EXPECT_EQ(w[2], host);
+    EXPECT_EQ(w[5], "80000");
+    EXPECT_EQ(w[6], "2000");
+    EXPECT_EQ(w[7], "80000/80000");  // 2000 x 10 x 4 samples
+    EXPECT_EQ(w[8], "full");
+    EXPECT_EQ(Summary(dir() + "/run1")["expert_samples"], 80000) << "the learner received";
+    EXPECT_NE(whole->Log().find("refilling: 2000 episodes, 20 messages, 80000 samples sent"),
+              std::string::npos)
+        << whole->Log();
+  }
+
+  learner = Learner(cfg, "dppoil", {}, dir() + "/run2");
+  auto stuck = expert("expert2.log");
+  ASSERT_TRUE(testing::WaitFor(
+      [&] { return stuck->Log().find("filling: 0 episodes") != std::string::npos; }, 60s))
+      << stuck->Log();
+  learner->Signal(SIGSTOP);
+  // Before the learner's participant lease (10 s) runs out and unmatches its reader.
+  // The row of that message, then (refreshed within a second) the same with what it waits for.
+  const bool waits = testing::WaitFor(
+      [&] {
+        const auto row = last_row("live", "filling", "1");
+        return row.size() > 9 && row[9] != "-";
+      },
+      5s);
+  const auto killed_at = std::chrono::steady_clock::now();
+  stuck->Signal(SIGKILL);
+  const bool lost = testing::WaitFor([&] { return !last_row("LOST", "filling", "1").empty(); }, 5s);
+  const double lost_after =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
+  learner->Signal(SIGCONT);
+  learner->Signal(SIGTERM);
+  ASSERT_TRUE(waits) << status->Log() << stuck->Log();
+  {
+    const auto w = last_row("live", "filling", "1");
+    EXPECT_EQ(w[5], "4096");  // uav 0's first message
+    EXPECT_EQ(w[6], "0");     // episodes count once the buffer's worth is out
+    std::string waiting;
+    for (size_t i = 9; i < w.size(); ++i) waiting += (i > 9 ? " " : "") + w[i];
+    EXPECT_EQ(waiting, "the learner to fill its expert buffer");
+  }
+  ASSERT_TRUE(lost) << status->Log();
+  // The 1 s lease, a 0.5 s refresh of the table and slack.
+  EXPECT_LE(lost_after, 3.0) << status->Log();
+
+  // The same figures whole, from echo: the first expert's last word and the second's.
+  echo->Signal(SIGTERM);
+  ExpectExit(*echo, 0, 10s, "echo");
+  std::map<std::string, nlohmann::json> last;  // process_id -> its last sample
+  for (const auto& line : Lines(echo->Log())) {
+    if (line.empty() || line[0] != '{') continue;
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j["run_id"], run_) << line;
+    last[j["process_id"].get<std::string>()] = j;
+  }
+  ASSERT_EQ(last.size(), 2u) << echo->Log();
+  std::vector<nlohmann::json> by_state;
+  for (const auto& [id, j] : last) {
+    EXPECT_EQ(id.rfind(std::string("expert@") + host + ":", 0), 0u) << id;
+    by_state.push_back(j);
+  }
+  std::sort(by_state.begin(), by_state.end(),
+            [](const auto& a, const auto& b) { return a["state"] < b["state"]; });
+  EXPECT_EQ(by_state[0]["state"], "done");
+  EXPECT_EQ(by_state[0]["batches"], 20);
+  EXPECT_EQ(by_state[0]["samples"], 80000);
+  EXPECT_EQ(by_state[0]["episodes"], 2000);
+  EXPECT_EQ(by_state[0]["learner_full"], true);
+  EXPECT_EQ(by_state[0]["learner_samples"], 80000);
+  EXPECT_EQ(by_state[1]["state"], "filling");
+  EXPECT_EQ(by_state[1]["batches"], 1);
+  EXPECT_EQ(by_state[1]["samples"], 4096);
+  status->Signal(SIGTERM);
 }
 
 }  // namespace

@@ -135,6 +135,7 @@ int main(int argc, char** argv) {
   Listen<uavmec_PolicyWeights> weights{TryReader<uavmec_PolicyWeights>(streams)};
   Listen<uavmec_LearnerStatus> learner_status{TryReader<uavmec_LearnerStatus>(sub)};
   Listen<uavmec_WorkerStatus> worker_status{TryReader<uavmec_WorkerStatus>(sub)};
+  Listen<uavmec_ExpertStatus> expert_status{TryReader<uavmec_ExpertStatus>(sub)};
   Listen<uavmec_Trajectory> trajectories{TryReader<uavmec_Trajectory>(sub)};
   Listen<uavmec_UavState> states{TryReader<uavmec_UavState>(streams)};
   std::vector<std::unique_ptr<transport::Writer<uavmec_PolicyWeights>>> weights_writers;
@@ -143,6 +144,7 @@ int main(int argc, char** argv) {
   }
   auto run_info_writer = TryWriter<uavmec_RunInfo>(pub);
   auto status_writer = TryWriter<uavmec_LearnerStatus>(pub);
+  auto expert_status_writer = TryWriter<uavmec_ExpertStatus>(pub);
   auto trajectory_writer = TryWriter<uavmec_Trajectory>(pub);
   auto state_writer = TryWriter<uavmec_UavState>(group0);
 
@@ -179,6 +181,10 @@ int main(int argc, char** argv) {
   CopyName(status.process_id, marker);
   status.incarnation = 0x5eed;
   status.finished = true;
+  uavmec_ExpertStatus expert;
+  std::memset(&expert, 0, sizeof expert);
+  CopyName(expert.process_id, marker);
+  CopyName(expert.run_id, marker);
   uavmec_Trajectory t;
   std::memset(&t, 0, sizeof t);
   CopyName(t.run_id, marker);
@@ -186,7 +192,7 @@ int main(int argc, char** argv) {
   uavmec_UavState state;
   std::memset(&state, 0, sizeof state);
   long wrote_weights = 0, wrote_info = 0, wrote_status = 0, wrote_trajectories = 0,
-       wrote_states = 0;
+       wrote_states = 0, wrote_expert_status = 0;
   const dds_time_t end = dds_time() + static_cast<dds_duration_t>(seconds * 1e9);
   for (std::uint32_t round = 0; dds_time() < end; ++round) {
     for (std::uint32_t u = 0; u < 4; ++u) {
@@ -200,10 +206,12 @@ int main(int argc, char** argv) {
     }
     Send(run_info_writer, info, &wrote_info);
     Send(status_writer, status, &wrote_status);
+    Send(expert_status_writer, expert, &wrote_expert_status);
     run_info.Poll();
     weights.Poll();
     learner_status.Poll();
     worker_status.Poll();
+    expert_status.Poll();
     trajectories.Poll();
     states.Poll();
     void* samples[16] = {};
@@ -232,11 +240,15 @@ int main(int argc, char** argv) {
   weights.Print();
   learner_status.Print();
   worker_status.Print();
+  expert_status.Print();
   trajectories.Print();
   states.Print();
   if (weights_writers[0]) std::printf("wrote PolicyWeights %ld samples\n", wrote_weights);
   if (run_info_writer) std::printf("wrote RunInfo %ld samples\n", wrote_info);
   if (status_writer) std::printf("wrote LearnerStatus %ld samples\n", wrote_status);
+  if (expert_status_writer) {
+    std::printf("wrote ExpertStatus %ld samples\n", wrote_expert_status);
+  }
   if (trajectory_writer) std::printf("wrote Trajectory %ld samples\n", wrote_trajectories);
   if (state_writer) std::printf("wrote UavState %ld samples\n", wrote_states);
   return 0;

@@ -3,14 +3,16 @@
 //   (a) a secure sync run ends with the plain run's weights;
 //   (b) outsiders (no credentials, another CA's complete PKI, a revoked certificate) see nothing
 //       of a secure run and reach nobody;
-//   (c) a worker's identity cannot write PolicyWeights, RunInfo or LearnerStatus;
+//   (c) a worker's identity cannot write PolicyWeights, RunInfo, LearnerStatus or ExpertStatus;
 //   (e) a capture of a secure run on lo has no topic name, type name or payload in clear.
+//   (f) the expert's identity publishes ExpertStatus and the monitor's reads it;
 // (d), bad certificates at start, is security_refusal_test.cc.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 
@@ -63,8 +65,8 @@ TEST_F(Security, OutsidersSeeNothingOfASecureRunAndReachNobody) {
     EXPECT_TRUE(Contains(log, "participant: created")) << log;
     // Participants may be seen (SPDP is in clear by the specification); their endpoints not.
     EXPECT_EQ(PeerCount(log, "publications"), 0) << log;
-    for (const char* topic :
-         {"RunInfo", "PolicyWeights", "LearnerStatus", "WorkerStatus", "Trajectory", "UavState"}) {
+    for (const char* topic : {"RunInfo", "PolicyWeights", "LearnerStatus", "WorkerStatus",
+                              "ExpertStatus", "Trajectory", "UavState"}) {
       const long heard = PeerCount(log, std::string("heard ") + topic);
       EXPECT_LE(heard, 0) << topic << ":\n" << log;
     }
@@ -107,6 +109,11 @@ TEST_F(Security, WorkerIdentityCannotWriteTheLearnersTopics) {
                                   topic))
         << log;
   }
+  // A topic the identity may neither read nor write is refused at the topic already.
+  EXPECT_TRUE(Contains(log,
+                       "writer ExpertStatus: refused: dds_create_topic(ExpertStatus): not allowed "
+                       "by security: this identity's permissions do not grant using ExpertStatus"))
+      << log;
   EXPECT_TRUE(Contains(log, "writer Trajectory: created")) << log;
   EXPECT_GT(PeerCount(log, "heard PolicyWeights"), 0) << log;
   EXPECT_TRUE(Contains(log,
@@ -121,6 +128,39 @@ TEST_F(Security, WorkerIdentityCannotWriteTheLearnersTopics) {
                     dir() + "/inprocess.log");
   ExpectExit(inprocess, 0, 60s, "in-process learner");
   EXPECT_EQ(WeightsHash(dir() + "/run/latest.ckpt"), WeightsHash(dir() + "/inprocess/latest.ckpt"));
+}
+
+// (f) ExpertStatus is the expert's to write and the monitor's to read: in a secure DPPOIL run the
+// real expert, as the expert identity, publishes its status (a refused writer would end it with
+// exit 2), and `uavmec_monitor echo ExpertStatus` as the monitor identity prints it.
+TEST_F(Security, TheMonitorIdentityReadsTheExpertsStatus) {
+  // A buffer of 400 episodes keeps the expert at it for a while (the monitor must hear it).
+  const std::string cfg = dir() + "/expert.pbtxt";
+  std::ofstream(cfg) << "network { hidden: 32 } gail { expert_buffer_episodes: 400 } "
+                        "run { replicas: 4 checkpoint_every_updates: 2 peer_timeout_s: 0.5 "
+                        "episodes: 40 seed: 11 } scenario { slots: 10 }\n";
+  As(Identity("monitor"));
+  Process monitor({Bin("uavmec_monitor"), "echo", "ExpertStatus", "--json", "--count", "1", "--run",
+                   run_, "--domain", std::to_string(domain_)},
+                  dir() + "/monitor.log");
+  As(Identity("learner"));
+  auto learner = Learner(cfg, "dppoil");
+  As(Identity("expert"));
+  Process expert(
+      {Bin("uavmec_expert"), "--config", cfg, "--run", run_, "--domain", std::to_string(domain_)},
+      dir() + "/expert.log");
+  As(Identity("worker-local"));
+  auto workers = Workers(cfg);
+  ExpectExit(monitor, 0, 60s, "monitor identity");
+  ExpectExit(expert, 0, 60s, "secure expert");
+  ExpectExit(*learner, 0, 90s, "secure learner");
+  for (auto& w : workers) ExpectExit(*w, 0, 30s, "secure worker");
+  const std::string out = monitor.Log();
+  const auto brace = out.find('{');
+  ASSERT_NE(brace, std::string::npos) << out;
+  const auto j = nlohmann::json::parse(out.substr(brace, out.find('\n', brace) - brace));
+  EXPECT_EQ(j["run_id"], run_) << out;
+  EXPECT_EQ(j["process_id"].get<std::string>().rfind("expert@", 0), 0u) << out;
 }
 
 // (e) tshark on lo while a secure run (domain D) and, as a control that the capture and the
@@ -184,7 +224,7 @@ TEST_F(Security, CaptureOfASecureRunHasNoTopicTypeOrPayloadInClear) {
     EXPECT_EQ(Count(secure_bytes, clear), 0u) << "'" << clear << "' in clear in the secure run";
   }
   for (const char* topic : {"Trajectory", "PolicyWeights", "ExpertSamples", "UavState", "RunInfo",
-                            "LearnerStatus", "WorkerStatus"}) {
+                            "LearnerStatus", "WorkerStatus", "ExpertStatus"}) {
     EXPECT_EQ(Count(secure_bytes, topic),
               Count(secure_bytes, std::string("<topic>") + topic + "</topic>"))
         << topic << " in clear outside a permissions document";

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,13 @@
 
 namespace uavmec::monitor {
 namespace {
+
+std::vector<std::string> Words(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream in(line);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
 
 Endpoint MakeEndpoint(bool writer, const std::string& partition = "run-a") {
   Endpoint e;
@@ -255,6 +263,61 @@ TEST(StatusBoard, AWaitingLearnerShowsHowManySendersAreMissing) {
   EXPECT_NE(t.find("waiting for batch 3\n"), std::string::npos) << t;
 }
 
+uavmec_ExpertStatus Expert(const char* id, const char* run) {
+  uavmec_ExpertStatus e;
+  std::memset(&e, 0, sizeof e);
+  std::strcpy(e.process_id, id);
+  std::strcpy(e.run_id, run);
+  e.learner_samples = 320;
+  e.learner_capacity = 640;
+  e.episodes = 32;
+  e.batches = 17;
+  e.samples = 5000000000ull;  // past 32 bits: the column is 64-bit
+  std::strcpy(e.state, "refilling");
+  std::strcpy(e.waiting_for, "the learner to fill its expert buffer");
+  return e;
+}
+
+// The expert section: one row per expert with its own figures, sorted by run, and the same
+// live / quiet / LOST life as a worker's (the liveliness of its status writer).
+TEST(StatusBoard, ExpertsShowTheirFiguresAndTurnLost) {
+  StatusBoard board;
+  EXPECT_NE(board.Render(0).find("experts: 0\n"), std::string::npos);
+  board.OnExpert(Expert("expert@h5:50", "run-b"), 10.0);
+  uavmec_ExpertStatus full = Expert("expert@h4:40", "run-a");
+  full.learner_samples = 640;
+  full.learner_full = true;
+  full.batches = 3;
+  full.samples = 1234;
+  std::strcpy(full.state, "done");
+  full.waiting_for[0] = '\0';
+  board.OnExpert(full, 10.0);
+  const std::string t = board.Render(11.5);
+  EXPECT_NE(t.find("experts: 2"), std::string::npos) << t;
+  const auto a = t.find("run-a"), b = t.find("run-b");
+  ASSERT_NE(a, std::string::npos) << t;
+  ASSERT_NE(b, std::string::npos) << t;
+  EXPECT_LT(a, b) << "sorted by run:\n" << t;
+  const std::string row_a = t.substr(t.rfind('\n', a) + 1, t.find('\n', a) - t.rfind('\n', a) - 1);
+  const std::string row_b = t.substr(t.rfind('\n', b) + 1, t.find('\n', b) - t.rfind('\n', b) - 1);
+  EXPECT_EQ(Words(row_a), (std::vector<std::string>{"live", "run-a", "h4", "done", "3", "1234",
+                                                    "32", "640/640", "full", "1.5", "-"}))
+      << row_a;
+  EXPECT_EQ(Words(row_b),
+            (std::vector<std::string>{"live", "run-b", "h5", "refilling", "17", "5000000000", "32",
+                                      "320/640", "1.5", "the", "learner", "to", "fill", "its",
+                                      "expert", "buffer"}))
+      << row_b;
+  EXPECT_EQ(board.StateOf("expert@h5:50", 10.0 + kQuietS + 0.1), "quiet");
+  board.OnLost("expert@h5:50");
+  EXPECT_EQ(board.StateOf("expert@h5:50", 11.0), "LOST");
+  EXPECT_EQ(board.StateOf("expert@h4:40", 11.0), "live");
+  const std::string lost = board.Render(12.0);
+  EXPECT_EQ(Words(lost.substr(lost.rfind('\n', lost.find("run-b")) + 1))[0], "LOST") << lost;
+  board.OnExpert(Expert("expert@h5:50", "run-b"), 12.0);
+  EXPECT_EQ(board.StateOf("expert@h5:50", 12.0), "live");
+}
+
 TEST(StatusBoard, HostOfProcessId) {
   EXPECT_EQ(HostOf("worker@vm-3:1234"), "vm-3");
   EXPECT_EQ(HostOf("learner@a:b:1"), "a:b");
@@ -384,6 +447,34 @@ TEST(SampleJson, EachKeyHoldsItsOwnField) {
     EXPECT_EQ(j["timeouts"], 205) << "timeouts";
     EXPECT_EQ(j["batches"], 206) << "batches";
     EXPECT_EQ(j["waiting_for"], "weights v3");
+  }
+  uavmec_ExpertStatus e;
+  std::memset(&e, 0, sizeof e);
+  e.learner_samples = 401;
+  e.learner_capacity = 402;
+  e.episodes = 403;
+  e.batches = 404;
+  e.samples = 405;
+  e.incarnation = 0x34ull;
+  e.learner_full = true;
+  std::strcpy(e.process_id, "expert@h:3");
+  std::strcpy(e.run_id, "r");
+  std::strcpy(e.state, "filling");
+  std::strcpy(e.waiting_for, "the learner");
+  {
+    const nlohmann::ordered_json j = ToJson(e);
+    EXPECT_EQ(j["learner_samples"], 401) << "learner_samples";
+    EXPECT_EQ(j["learner_capacity"], 402) << "learner_capacity";
+    EXPECT_EQ(j["episodes"], 403) << "episodes";
+    EXPECT_EQ(j["batches"], 404) << "batches";
+    EXPECT_EQ(j["samples"], 405) << "samples";
+    EXPECT_EQ(j["incarnation"], "0000000000000034");
+    EXPECT_EQ(j["learner_full"], true);
+    EXPECT_EQ(j["process_id"], "expert@h:3");
+    EXPECT_EQ(j["run_id"], "r");
+    EXPECT_EQ(j["state"], "filling");
+    EXPECT_EQ(j["waiting_for"], "the learner");
+    EXPECT_EQ(j.size(), 11u) << j.dump();
   }
   uavmec_RunInfo r;
   std::memset(&r, 0, sizeof r);
