@@ -30,6 +30,7 @@
 # (PID: the process on its host) and ends with '== run_hosts: NAME exited RC at TIME'.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+. "$here/deploy/launch_lib.sh"
 bin=${UAVMEC_BIN:-$here/build/bin}
 inventory="" config=$here/deploy/configs/paper.pbtxt profile=lan iface=${UAVMEC_DDS_INTERFACE:-}
 peers=${UAVMEC_DDS_PEERS:-} domain=0 run="" out="" host_dir="" stop_dir=""
@@ -161,20 +162,14 @@ if [ -n "$stop_dir" ]; then
   exit 0
 fi
 
-case "$profile" in
-  lan) profile_file=$here/deploy/dds/lan.xml ;;
-  unicast) profile_file=$here/deploy/dds/unicast_peers.xml ;;
-  loopback) profile_file=$here/deploy/dds/loopback.xml ;;
-  *) profile_file=$profile ;;
-esac
+profile_file=$(profile_path "$here" "$profile")
 [ -f "$profile_file" ] || die "DDS profile $profile_file not found"
 [ -f "$config" ] || die "config $config not found"
 if [ -z "$peers" ]; then
-  for a in "${L_addr[@]}"; do
-    [ -n "$a" ] && [[ ",$peers," != *",$a,"* ]] && peers=${peers:+$peers,}$a
-  done
+  peers=$(peer_list "${L_addr[@]}")
+else
+  peers=$(IFS=,; peer_list $peers)
 fi
-peers=${peers// /}  # Cyclone takes the list verbatim: a blank would be part of an address.
 if grep -q 'UAVMEC_DDS_PEERS' "$profile_file" && [ -z "$peers" ]; then
   die "profile $profile_file needs peers: give --peers, UAVMEC_DDS_PEERS or addr= on the inventory lines"
 fi
@@ -202,12 +197,7 @@ if ! run_on "$li" "$print_config" < /dev/null > "$out/config.pbtxt" 2> "$state/p
   cat "$state/print-config.err" >&2
   die "the learner refused the config or the flags (above)"
 fi
-uavs=$(awk '/^ *num_uavs:/ {print $2; exit}' "$out/config.pbtxt")
-groups=$(awk '/^ *groups:/ {print $2; exit}' "$out/config.pbtxt")
-algo=$(awk '/^ *algorithm:/ {print tolower($2); exit}' "$out/config.pbtxt")
-if [ -z "$uavs" ] || [ -z "$groups" ] || [ -z "$algo" ]; then
-  die "cannot read num_uavs, groups and algorithm from $out/config.pbtxt"
-fi
+run_shape "$out/config.pbtxt" || die "cannot read num_uavs, groups and algorithm from $out/config.pbtxt"
 
 # Every (group, uav) exactly once.
 declare -A owner=()

@@ -12,6 +12,7 @@
 # --signed takes the signed-only governance instead of the encrypting one.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+. "$here/deploy/launch_lib.sh"
 bin=${UAVMEC_BIN:-$here/build/bin}
 algo_flag=() episodes=4000 groups=1 replicas=16 seed=1 async="" sync_lag=()
 config=$here/deploy/configs/paper.pbtxt
@@ -70,8 +71,8 @@ fi
 "$bin/uavmec_learner" --print-config --config "$config" --episodes "$episodes" --replicas "$replicas" \
   --groups "$groups" --seed "$seed" $async ${sync_lag[@]+"${sync_lag[@]}"} \
   ${algo_flag[@]+"${algo_flag[@]}"} > "$out/config.pbtxt"
-uavs=$(awk '/num_uavs:/ {print $2; exit}' "$out/config.pbtxt")
-algo=$(awk '/algorithm:/ {print tolower($2); exit}' "$out/config.pbtxt")
+run_shape "$out/config.pbtxt" ||
+  { echo "run_local.sh: cannot read num_uavs, groups and algorithm from $out/config.pbtxt" >&2; exit 2; }
 
 # pids[i] is the process called names[i], logging to logs[i]; a pid is blanked once reaped.
 pids=() names=() logs=()
@@ -151,9 +152,4 @@ fi
 wall=$(( $(date +%s) - start ))
 echo "training done in ${wall}s"
 
-"$bin/uavmec_eval" --checkpoint "$out/latest.ckpt" --episodes 20 --out "$out/report.json" \
-  --plot "$out/trajectories.svg"
-"$bin/uavmec_plot" --metrics "$out/metrics.csv=$algo" --out "$out/learning_curve.svg" \
-  --title "$algo, $episodes episodes, $groups group(s) x $uavs UAVs"
-echo "report: $out/report.json"
-echo "images: $out/learning_curve.svg $out/trajectories.svg"
+report_and_figures "$bin" "$out" "$out" "$algo" "$algo, $episodes episodes, $groups group(s) x $uavs UAVs"

@@ -54,6 +54,16 @@ add_test(NAME multihost_test
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(multihost_test PROPERTIES LABELS "integration;netns" TIMEOUT 600 COST 120)
 
+# deploy/slurm/uavmec.sbatch on a Slurm cluster the test makes on this host (munged, slurmctld,
+# three slurmd in multiple-slurmd mode) and takes down: a job run to its report and a scancel'ed
+# one that leaves a checkpoint. Needs root and slurm-wlm, as CI has; fails without them. Labelled
+# netns with the other root-only tests that start system daemons or namespaces (-LE netns leaves
+# them out); about half a minute.
+add_test(NAME slurm_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_test PROPERTIES LABELS "integration;netns;slurm" TIMEOUT 300 COST 90)
+
 # deploy/run_local.sh with a worker that fails at start: the launcher stops the run and names it.
 add_test(NAME run_local_test
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_local_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
