@@ -66,6 +66,25 @@ void TakeWithStates(dds_entity_t reader, OnSample&& on_sample, OnGone&& on_gone)
   });
 }
 
+// Takes what arrived on one status topic: which process each instance is, its sample on the
+// board, and LOST once the instance is no longer alive.
+template <typename T>
+void TakeStatus(const transport::Reader<T>& reader,
+                void (monitor::StatusBoard::*on_sample)(const T&, double),
+                monitor::StatusBoard& board,
+                std::map<dds_instance_handle_t, std::string>& process_of) {
+  TakeWithStates<T>(
+      reader.handle(),
+      [&](const T& s, const dds_sample_info_t& info) {
+        process_of[info.instance_handle] = s.process_id;
+        (board.*on_sample)(s, uavmec::MonotonicS());
+      },
+      [&](dds_instance_handle_t h) {
+        const auto it = process_of.find(h);
+        if (it != process_of.end()) board.OnLost(it->second);
+      });
+}
+
 int Status(const Options& o) {
   const transport::Participant participant(o.domain);
   const auto subscriber = SubscriberFor(participant, o.run);
@@ -77,33 +96,11 @@ int Status(const Options& o) {
   const bool tty = !o.plain && isatty(STDOUT_FILENO);
   const double start = uavmec::MonotonicS();
   double next_render = start;
-  auto gone = [&](dds_instance_handle_t h) {
-    const auto it = process_of.find(h);
-    if (it != process_of.end()) board.OnLost(it->second);
-  };
   while (o.duration_s <= 0 || uavmec::MonotonicS() - start < o.duration_s) {
     process::ThrowIfStopped();
-    TakeWithStates<uavmec_LearnerStatus>(
-        learners.handle(),
-        [&](const uavmec_LearnerStatus& s, const dds_sample_info_t& info) {
-          process_of[info.instance_handle] = s.process_id;
-          board.OnLearner(s, uavmec::MonotonicS());
-        },
-        gone);
-    TakeWithStates<uavmec_WorkerStatus>(
-        workers.handle(),
-        [&](const uavmec_WorkerStatus& s, const dds_sample_info_t& info) {
-          process_of[info.instance_handle] = s.process_id;
-          board.OnWorker(s, uavmec::MonotonicS());
-        },
-        gone);
-    TakeWithStates<uavmec_ExpertStatus>(
-        experts.handle(),
-        [&](const uavmec_ExpertStatus& s, const dds_sample_info_t& info) {
-          process_of[info.instance_handle] = s.process_id;
-          board.OnExpert(s, uavmec::MonotonicS());
-        },
-        gone);
+    TakeStatus(learners, &monitor::StatusBoard::OnLearner, board, process_of);
+    TakeStatus(workers, &monitor::StatusBoard::OnWorker, board, process_of);
+    TakeStatus(experts, &monitor::StatusBoard::OnExpert, board, process_of);
     const double now = uavmec::MonotonicS();
     if (now >= next_render) {
       const std::string table = board.Render(now);

@@ -3,7 +3,7 @@
 #SBATCH --nodes=2
 #SBATCH --time=04:00:00
 #SBATCH --output=uavmec-%j.out
-# A distributed uavmec run as one Slurm job (docs/deploy.md, "Slurm"):
+# A distributed uavmec run as one Slurm job (docs/deploy.md, "Starting a run as a Slurm job"):
 #   sbatch [SBATCH-OPTIONS] deploy/slurm/uavmec.sbatch [--config F] [--algo A] [--episodes N]
 #       [--groups G] [--replicas E] [--seed S] [--async] [--sync-lag 0|1]
 #       [--profile unicast|lan|loopback|FILE] [--interface IF] [--peers A,B,...] [--domain D]
@@ -27,7 +27,10 @@
 # Exit code: the learner's (0 also after a scancel that checkpointed), 2 for bad arguments.
 set -euo pipefail
 die() { echo "uavmec.sbatch: $*" >&2; exit 2; }
-[ -n "${SLURM_JOB_ID:-}" ] || die "not in a Slurm job: submit it with sbatch (docs/deploy.md, \"Slurm\")"
+for a in "$@"; do
+  case "$a" in -h | --help) sed -n '6,27p' "$0"; exit 0 ;; --) break ;; esac
+done
+[ -n "${SLURM_JOB_ID:-}" ] || die "not in a Slurm job: submit it with sbatch (docs/deploy.md, \"Starting a run as a Slurm job\")"
 here=${UAVMEC_HOME:-${SLURM_SUBMIT_DIR:-$PWD}}
 [ -f "$here/deploy/launch_lib.sh" ] ||
   die "$here is not a uavmec source tree: submit from it or export UAVMEC_HOME=/path/to/it"
@@ -52,7 +55,6 @@ while [ $# -gt 0 ]; do
     --eval-episodes) need "$@"; eval_episodes=$2; shift 2 ;;
     --resume) need "$@"; resume=(--resume "$2"); shift 2 ;;
     --) shift; learner_flags+=("$@"); break ;;
-    -h|--help) sed -n '6,27p' "$here/deploy/slurm/uavmec.sbatch"; exit 0 ;;
     *) die "unknown argument '$1' (see --help)" ;;
   esac
 done
