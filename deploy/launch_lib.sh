@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # What the launchers share (sourced by deploy/run_local.sh, deploy/run_hosts.sh and
 # deploy/slurm/uavmec.sbatch; not run on its own): the shape of a run read from its effective
 # config, the DDS profile by name, the peer list, and the report and figures after training.
