@@ -106,14 +106,19 @@ void LoadNetworks(const google::protobuf::RepeatedPtrField<checkpoint::Network>&
   }
 }
 
+std::uint64_t HashFloatBits(std::uint64_t h, const float* p, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &p[i], sizeof bits);
+    h = (h ^ bits) * 1099511628211ULL;
+  }
+  return h;
+}
+
 std::uint64_t WeightsHash(const checkpoint::Checkpoint& ckpt) {
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = kFnvOffsetBasis;
   auto add = [&h](const checkpoint::Network& net) {
-    for (float p : net.params()) {
-      std::uint32_t bits;
-      std::memcpy(&bits, &p, sizeof bits);
-      h = (h ^ bits) * 1099511628211ULL;
-    }
+    h = HashFloatBits(h, net.params().data(), static_cast<std::size_t>(net.params_size()));
   };
   for (const auto& agent : ckpt.agents()) {
     for (const auto& net : agent.networks()) add(net);

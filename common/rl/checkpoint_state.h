@@ -5,6 +5,8 @@
 // memory it does not fit.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -45,5 +47,11 @@ void LoadNetworks(const google::protobuf::RepeatedPtrField<checkpoint::Network>&
 // FNV-1a over the bits of every network parameter the checkpoint holds (the agents' networks in
 // order, then the algorithm's own): equal hashes mean bit-identical weights.
 std::uint64_t WeightsHash(const checkpoint::Checkpoint& ckpt);
+
+// The step of WeightsHash: FNV-1a 64 over the bits of n floats, continuing from h (start from
+// kFnvOffsetBasis). Also what a reader of PolicyWeights computes over flight_params then
+// alloc_params (docs/interop.md), to compare the weights on the wire with a checkpoint's.
+inline constexpr std::uint64_t kFnvOffsetBasis = 1469598103934665603ULL;
+std::uint64_t HashFloatBits(std::uint64_t h, const float* p, std::size_t n);
 
 }  // namespace uavmec::rl
