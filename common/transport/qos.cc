@@ -27,8 +27,21 @@ Qos& Qos::operator=(Qos&& other) noexcept {
 
 namespace {
 
-Qos Reliable() {
+// Every endpoint starts here: the data representation written out (docs/interop.md). XCDR1 (plain
+// CDR, encapsulation CDR_LE) is what Cyclone 0.10 writes for these @final types anyway, the first
+// of its default [XCDR1, XCDR2], so the bytes on the wire are unchanged; saying so keeps them
+// from changing with a Cyclone default, and it is the representation another vendor's reader
+// of the IDL (Fast DDS 2.9's generated types) decodes. A reader that accepts only XCDR1 is not
+// matched to a writer offering XCDR2: refused at discovery, not misread.
+Qos Xcdr1() {
   Qos q;
+  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(q.get(), 1, &xcdr1);
+  return q;
+}
+
+Qos Reliable() {
+  Qos q = Xcdr1();
   dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, kMaxBlockingTime);
   return q;
 }
@@ -53,7 +66,7 @@ Qos LatestValueReader() {
 }
 
 Qos Status() {
-  Qos q;
+  Qos q = Xcdr1();
   dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC, kLivelinessLease);

@@ -53,6 +53,9 @@ inline constexpr int32_t kUavStateReaderDepth = 8;
 // A peer whose UavState is older than this raises requested_deadline_missed on the reader.
 inline constexpr dds_duration_t kUavStateDeadline = DDS_SECS(1);
 
+// Every profile below also pins the data representation to XCDR1 (plain CDR), writers and
+// readers alike (docs/interop.md "Data representation").
+
 // Reliable, keep-last kTrajectoryWriterDepth, automatic liveliness kLivelinessLease.
 Qos TrajectoryWriterQos();
 // Reliable, keep-all with kTrajectoryReader* resource limits, automatic liveliness

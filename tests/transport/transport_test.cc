@@ -502,7 +502,8 @@ TEST(QosTest, ProfilesCarryTheDesignedPolicies) {
   EXPECT_EQ(reliability, DDS_RELIABILITY_BEST_EFFORT);
 }
 
-// Every profile, policy by policy, as docs/architecture.md's QoS table gives them; a policy a
+// Every profile, policy by policy, as docs/architecture.md's QoS table gives them (and the data
+// representation of docs/interop.md); a policy a
 // profile leaves unset must stay unset (the DDS default), so that a reader and a writer of one
 // topic keep matching. -1 in the table: not set.
 TEST(QosTest, EveryProfileSetsExactlyItsPolicies) {
@@ -582,6 +583,13 @@ TEST(QosTest, EveryProfileSetsExactlyItsPolicies) {
       EXPECT_EQ(max_instances, DDS_LENGTH_UNLIMITED);
       EXPECT_EQ(max_per_instance, p.max_per_instance);
     }
+    // XCDR1 alone, on both ends (docs/interop.md "Data representation").
+    uint32_t representations = 0;
+    dds_data_representation_id_t* ids = nullptr;
+    ASSERT_TRUE(dds_qget_data_representation(p.qos.get(), &representations, &ids));
+    ASSERT_EQ(representations, 1u);
+    EXPECT_EQ(ids[0], DDS_DATA_REPRESENTATION_XCDR1);
+    dds_free(ids);
   }
 }
 
