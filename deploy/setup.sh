@@ -15,7 +15,8 @@ packages=(cmake ninja-build g++ pkg-config
   nlohmann-json3-dev zlib1g-dev clang-format procps
   librsvg2-bin fonts-dejavu-core  # rsvg-convert and a font for reproduce.sh's PNG figures
   iproute2  # ip netns: multihost_test's hosts (and run_hosts.sh inventories of namespaces)
-  openssl tshark)  # deploy/security/make_pki.sh; security_test's capture of a secure run
+  openssl tshark  # deploy/security/make_pki.sh; security_test's capture of a secure run
+  libfastrtps-dev fastddsgen default-jre-headless)  # tests/interop: a Fast DDS reader of a run
 
 install_packages() {
   local missing=()

@@ -66,6 +66,11 @@ target_compile_definitions(rollout_worker_dds_test PRIVATE UAVMEC_SOURCE_DIR="${
 foreach(part nn rl transport integration)
   add_subdirectory(${part})
 endforeach()
+# Fast DDS reading a run tests the profiles and QoS, not our code paths (the run's processes are
+# the integration tests'), so the sanitizer build, which leaves out the slow tests, leaves it out.
+if(UAVMEC_BUILD_SLOW_TESTS)
+  add_subdirectory(interop)
+endif()
 
 if(UAVMEC_BUILD_BENCHMARKS)
   add_executable(uavmec_bench_learner bench/learner_bench.cc)
