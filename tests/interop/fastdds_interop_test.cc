@@ -160,10 +160,14 @@ TEST_F(FastDds, FastDdsSubscriberReadsEveryTopicOfALiveRun) {
   EXPECT_GE(expert_pairs, s["expert_samples"].get<std::int64_t>());
   EXPECT_EQ(seen["expert"]["inconsistent"], 0);
 
-  // With Fast DDS's type information announced, Cyclone drops its endpoints' announcements
-  // and nothing is matched.
+  // With Fast DDS's type information announced, Cyclone drops its endpoints' announcements:
+  // that subscriber discovers the run's writers (it is up and in the run) but is sent nothing.
   const auto refused = Seen("fastdds_announcing");
-  for (const char* topic : kTopics) EXPECT_EQ(refused["samples"][topic], 0) << topic;
+  for (const char* topic : kTopics) {
+    EXPECT_GT(seen["matched_writers"][topic].get<int>(), 0) << topic;
+    EXPECT_GT(refused["matched_writers"][topic].get<int>(), 0) << topic << "\n" << refused.dump(1);
+    EXPECT_EQ(refused["samples"][topic], 0) << topic;
+  }
   EXPECT_EQ(refused["never_read"].size(), std::size(kTopics));
 }
 

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -85,6 +86,8 @@ class TopicReader {
   virtual const std::string& name() const = 0;
   virtual void TakeAll() = 0;
   virtual std::int64_t samples() const = 0;
+  // Writers this reader was ever matched with, as Fast DDS sees it.
+  virtual std::int32_t matched_writers() const = 0;
 };
 
 template <typename PubSubType>
@@ -143,6 +146,11 @@ class TypedReader : public TopicReader {
 
   const std::string& name() const override { return name_; }
   std::int64_t samples() const override { return samples_; }
+  std::int32_t matched_writers() const override {
+    dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.total_count;
+  }
 
   void TakeAll() override {
     Sample sample;
@@ -357,9 +365,11 @@ int Run(int argc, char** argv) {
   j["run"] = run;
   j["seconds"] = elapsed();
   j["samples"] = json::object();
+  j["matched_writers"] = json::object();
   j["never_read"] = json::array();
   for (const auto& r : readers.all) {
     j["samples"][r->name()] = r->samples();
+    j["matched_writers"][r->name()] = r->matched_writers();
     if (r->samples() == 0) j["never_read"].push_back(r->name());
   }
   j["run_info"] = seen.run_info;
