@@ -117,28 +117,15 @@ class TypedReader : public TopicReader {
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error("the profile has no data_reader 'uavmec_reader'");
     }
-    switch (kind) {
-      case Kind::kLatestValue:
-        qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-        qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-        qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-        qos.history().depth = 8;
-        break;
-      case Kind::kCounted:
-        qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-        qos.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-        qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-        qos.history().depth = 64;
-        break;
-      case Kind::kLatest:
-        qos.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
-        qos.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-        qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-        qos.history().depth = 4;
-        break;
-    }
-    // Plain CDR (XCDR1) is all this build reads; saying so makes a writer that offers only
-    // XCDR2 unmatched (and reported) instead of matched and undecodable.
+    qos.reliability().kind =
+        kind == Kind::kLatest ? dds::BEST_EFFORT_RELIABILITY_QOS : dds::RELIABLE_RELIABILITY_QOS;
+    qos.durability().kind = kind == Kind::kLatestValue ? dds::TRANSIENT_LOCAL_DURABILITY_QOS
+                                                       : dds::VOLATILE_DURABILITY_QOS;
+    qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = kind == Kind::kLatestValue ? 8 : kind == Kind::kCounted ? 64 : 4;
+    // Plain CDR (XCDR1) is all this build reads. Fast DDS 2.9 leaves this out of its
+    // announcement, and none announced means XCDR1, so Cyclone keeps a writer that offers only
+    // XCDR2 unmatched instead of sending what this build cannot decode.
     qos.type_consistency().representation.m_value = {dds::XCDR_DATA_REPRESENTATION};
     reader_ = subscriber->create_datareader(topic_, qos);
     if (reader_ == nullptr) throw std::runtime_error("cannot create a reader of " + topic_name);
