@@ -218,16 +218,28 @@ int Run(int argc, char** argv) {
       if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
       return argv[++i];
     };
+    // The whole value as a number, or an error naming the option.
+    auto number = [&](auto parse) {
+      const std::string v = value();
+      std::size_t used = 0;
+      try {
+        const auto n = parse(v, &used);
+        if (used == v.size()) return n;
+      } catch (const std::exception&) {
+      }
+      throw std::invalid_argument(a + ": '" + v + "' is not a number");
+    };
     if (a == "--profile") {
       profile = value();
     } else if (a == "--run") {
       run = value();
     } else if (a == "--domain") {
-      domain = std::stoi(value());
+      domain = number([](const std::string& v, std::size_t* used) { return std::stoi(v, used); });
     } else if (a == "--out") {
       out = value();
     } else if (a == "--timeout") {
-      timeout_s = std::stod(value());
+      timeout_s =
+          number([](const std::string& v, std::size_t* used) { return std::stod(v, used); });
     } else if (a == "--until-finished") {
       until_finished = true;
     } else if (a == "--announce-type-information") {
@@ -236,10 +248,11 @@ int Run(int argc, char** argv) {
       throw std::invalid_argument("unknown argument '" + a + "'");
     }
   }
-  if (profile.empty() || run.empty() || out.empty() || domain < 0 || domain > 232) {
+  if (profile.empty() || run.empty() || out.empty() || domain < 0 || domain > 232 ||
+      !(timeout_s > 0)) {
     throw std::invalid_argument(
         "usage: uavmec_fastdds_subscriber --profile FASTDDS.xml --run NAME --domain 0-232 "
-        "--out FILE.json [--until-finished] [--timeout S] [--announce-type-information]");
+        "--out FILE.json [--until-finished] [--timeout S > 0] [--announce-type-information]");
   }
   if (announce_types) registeruavmecTypes();
 
