@@ -54,7 +54,7 @@ inline constexpr int32_t kUavStateReaderDepth = 8;
 inline constexpr dds_duration_t kUavStateDeadline = DDS_SECS(1);
 
 // Every profile below also pins the data representation to XCDR1 (plain CDR), writers and
-// readers alike (docs/interop.md "Data representation").
+// readers alike (docs/interop.md, "The settings that matter").
 
 // Reliable, keep-last kTrajectoryWriterDepth, automatic liveliness kLivelinessLease.
 Qos TrajectoryWriterQos();

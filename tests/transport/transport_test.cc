@@ -583,7 +583,7 @@ TEST(QosTest, EveryProfileSetsExactlyItsPolicies) {
       EXPECT_EQ(max_instances, DDS_LENGTH_UNLIMITED);
       EXPECT_EQ(max_per_instance, p.max_per_instance);
     }
-    // XCDR1 alone, on both ends (docs/interop.md "Data representation").
+    // XCDR1 alone, on both ends (docs/interop.md, "The settings that matter").
     uint32_t representations = 0;
     dds_data_representation_id_t* ids = nullptr;
     ASSERT_TRUE(dds_qget_data_representation(p.qos.get(), &representations, &ids));
