@@ -57,6 +57,9 @@ inline constexpr int32_t kUavStateReaderDepth = 8;
 // A peer whose UavState is older than this raises requested_deadline_missed on the reader.
 inline constexpr dds_duration_t kUavStateDeadline = DDS_SECS(1);
 
+// Every profile below also pins the data representation to XCDR1 (plain CDR), writers and
+// readers alike (docs/interop.md, "The settings that matter").
+
 // RunInfo readers keep a few samples of the one (keyless) instance, so that a second writer's
 // sample is seen beside the learner's (contest.h).
 inline constexpr int32_t kRunInfoReaderDepth = 8;
