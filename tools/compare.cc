@@ -673,7 +673,9 @@ void WriteFloorJson(const Comparison& c, ev::Json* j) {
         const auto it = cell.figures.find(figure);
         j->Key(key).Number(it == cell.figures.end() ? NAN : it->second);
       }
-      j->Key("train_wall_s").Number(cell.figures.at("train_wall_s")).EndObject();
+      // A comparison read back from results.json has no cells' wall times.
+      const auto wall = cell.figures.find("train_wall_s");
+      j->Key("train_wall_s").Number(wall == cell.figures.end() ? NAN : wall->second).EndObject();
     }
   }
   j->EndArray().EndObject();

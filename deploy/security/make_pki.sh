@@ -23,7 +23,8 @@ command -v openssl > /dev/null || die "openssl not found (apt-get install openss
 
 # What each role may write and read: the topic names of common/transport/topics.h. The learner
 # reads LearnerStatus (a second learner on the run refuses to start) and the workers read it
-# too (which learner to follow, which batch it misses, when it is finished).
+# too (which learner to follow, which batch it misses, when it is finished); it reads RunInfo
+# back to see a second writer claim its incarnation (docs/operations.md, "Contested streams").
 role_publish() {
   case "$1" in
     learner) echo "PolicyWeights RunInfo LearnerStatus" ;;
@@ -34,7 +35,7 @@ role_publish() {
 }
 role_subscribe() {
   case "$1" in
-    learner) echo "Trajectory ExpertSamples WorkerStatus LearnerStatus" ;;
+    learner) echo "Trajectory ExpertSamples WorkerStatus LearnerStatus RunInfo" ;;
     worker) echo "PolicyWeights RunInfo UavState LearnerStatus" ;;
     expert) echo "RunInfo LearnerStatus" ;;
     monitor) echo "RunInfo LearnerStatus WorkerStatus ExpertStatus" ;;

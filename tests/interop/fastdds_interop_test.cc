@@ -19,8 +19,8 @@
 namespace uavmec {
 namespace {
 
-constexpr const char* kTopics[] = {"RunInfo",    "LearnerStatus", "WorkerStatus", "PolicyWeights",
-                                   "Trajectory", "UavState",      "ExpertSamples"};
+constexpr const char* kTopics[] = {"RunInfo",    "LearnerStatus", "WorkerStatus",  "PolicyWeights",
+                                   "Trajectory", "UavState",      "ExpertSamples", "ExpertStatus"};
 
 class FastDds : public Integration {
  protected:
@@ -147,6 +147,12 @@ TEST_F(FastDds, FastDdsSubscriberReadsEveryTopicOfALiveRun) {
   ASSERT_EQ(seen["workers"].size(), 4u) << seen.dump(1);
   for (const auto& [id, w] : seen["workers"].items()) {
     EXPECT_GT(w["batches"].get<int>(), 0) << id;
+  }
+
+  // ExpertStatus: the one expert, having sent messages.
+  ASSERT_EQ(seen["experts"].size(), 1u) << seen.dump(1);
+  for (const auto& [id, e] : seen["experts"].items()) {
+    EXPECT_GT(e["batches"].get<int>(), 0) << id;
   }
 
   // ExpertSamples: every UAV's, at least the pairs the learner received (8 episodes x 10 slots

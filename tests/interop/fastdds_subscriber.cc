@@ -186,6 +186,7 @@ struct Seen {
   };
   std::map<std::uint32_t, Weights> weights;  // by uav: the newest version
   std::map<std::string, std::pair<std::uint32_t, std::uint32_t>> workers;  // batches, version
+  std::map<std::string, std::pair<std::uint32_t, std::string>> experts;    // batches, state
   // Trajectory by sender "group/uav": the distinct fragment_seq seen (a re-sent batch counts once)
   // and the UAV-episodes they hold (replicas each).
   struct Sender {
@@ -308,6 +309,12 @@ int Run(int argc, char** argv) {
                                                 w.first = std::max(w.first, s.batches());
                                                 w.second = std::max(w.second, s.version());
                                               });
+  readers.Add<uavmec::ExpertStatusPubSubType>("ExpertStatus", Kind::kLatest,
+                                              [&](const uavmec::ExpertStatus& s) {
+                                                auto& e = seen.experts[s.process_id().to_string()];
+                                                e.first = std::max(e.first, s.batches());
+                                                e.second = s.state().to_string();
+                                              });
   readers.Add<uavmec::PolicyWeightsPubSubType>(
       "PolicyWeights", Kind::kLatestValue, [&](const uavmec::PolicyWeights& s) {
         auto& w = seen.weights[s.uav()];
@@ -384,6 +391,10 @@ int Run(int argc, char** argv) {
                                          {"hash", std::to_string(w.hash)},
                                          {"flight_params", w.flight_params},
                                          {"alloc_params", w.alloc_params}};
+  }
+  j["experts"] = json::object();
+  for (const auto& [id, e] : seen.experts) {
+    j["experts"][id] = {{"batches", e.first}, {"state", e.second}};
   }
   j["workers"] = json::object();
   for (const auto& [id, w] : seen.workers) {

@@ -315,6 +315,7 @@ TEST_F(FromResultsTest, RoundTripsAJobsTablesAndVerdicts) {
   EXPECT_EQ(back.options.converge_abs, 4.0);
   for (const auto& method : {"random", "ppo", "mappo"}) {
     for (const auto& [figure, values] : back.measured.at(method)) {
+      ASSERT_EQ(c.measured.at(method).count(figure), 1u) << method << " " << figure;
       EXPECT_EQ(values, c.measured.at(method).at(figure)) << method << " " << figure;
     }
   }
@@ -327,7 +328,15 @@ TEST_F(FromResultsTest, RoundTripsAJobsTablesAndVerdicts) {
   WriteResults(again, back);
   const std::string second = Slurp(dir_ + "/results.md");
   EXPECT_NE(second.find("config `deploy/configs/paper.pbtxt`"), std::string::npos) << second;
-  auto body = [](const std::string& md) { return md.substr(md.find("\n\nLearned methods")); };
+  // The tables and verdicts, without the floor section: a job judged again does not re-read its
+  // cells' learner summaries, so it has no floor figures of its own (results.json keeps them).
+  auto body = [](const std::string& md) {
+    std::string b = md.substr(md.find("\n\nLearned methods"));
+    const auto floor = b.find("\n\nFloor fraction"), figures = b.find("\n\nFigures: ");
+    if (floor != std::string::npos && figures != std::string::npos && floor < figures)
+      b.erase(floor, figures - floor);
+    return b;
+  };
   EXPECT_EQ(body(second), body(first));
 }
 

@@ -617,7 +617,8 @@ TEST(QosTest, EveryProfileSetsExactlyItsPolicies) {
       {"uav state reader", UavStateReaderQos(kDeadline), R, -1, LAST, 8, DDS_SECS(1), kDeadline, -1,
        -1},
       {"run info writer", RunInfoWriterQos(), R, TL, LAST, 1, kNone, kNone, -1, -1},
-      {"run info reader", RunInfoReaderQos(), R, TL, LAST, 1, kNone, kNone, -1, -1},
+      {"run info reader", RunInfoReaderQos(), R, TL, LAST, kRunInfoReaderDepth, kNone, kNone, -1,
+       -1},
       {"status writer", StatusWriterQos(), BE, -1, LAST, 1, DDS_SECS(1), kNone, -1, -1},
       {"status reader", StatusReaderQos(), BE, -1, LAST, 1, DDS_SECS(1), kNone, -1, -1},
   };
