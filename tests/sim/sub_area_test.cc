@@ -430,6 +430,24 @@ TEST(Observation, OwnPositionTimeOffloadsAndTheNearestOtherUavs) {
   for (int j = 0; j < 6; ++j) EXPECT_NEAR(obs2[u + j], expected[j], 1e-6) << j;
 }
 
+// Section 5's rows for K = 1 SD and q = 1 UAV, by hand: position and time, then the SD's cos, sin
+// (the only negative ones), distance, offloads, f_min share, connected, present, then the UAV's
+// cos, sin and distance. (That real observations lie inside them, the DDS runs pin: the learner
+// drops a trajectory that does not.)
+TEST(Observation, BoundsFollowTheLayoutOfSectionFive) {
+  SimParams p;
+  p.observed_sds = 1;
+  p.observed_uavs = 1;
+  const ObservationRange b = ObservationBounds(p);
+  constexpr float kLo[] = {0, 0, 0, -1, -1, 0, 0, 0, 0, 0, -1, -1, 0};
+  ASSERT_EQ(b.lo.size(), 13u);
+  ASSERT_EQ(b.hi.size(), 13u);
+  for (size_t i = 0; i < 13; ++i) {
+    EXPECT_EQ(b.lo[i], kLo[i]) << "component " << i;
+    EXPECT_EQ(b.hi[i], 1.0f) << "component " << i;
+  }
+}
+
 TEST(Observation, OwnPositionIsRelativeToTheUavsOwnCell) {
   // UAV 3 owns [500, 1000)^2, starts at (750, 750) and flies 150 m west to (600, 750).
   SimParams p;

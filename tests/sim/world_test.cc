@@ -167,28 +167,9 @@ TEST(World, ObservationLayoutAndRanges) {
   const SimParams p;
   EXPECT_EQ(p.ObsDim(), 82);
   const Rollout r = Play(p, 2, 5, 0, 0);
-  const ObservationRange bounds = ObservationBounds(p);
-  ASSERT_EQ(bounds.lo.size(), 82u);
-  for (size_t i = 0; i < r.obs.size(); ++i) {
-    EXPECT_GE(r.obs[i], bounds.lo[i % 82]) << "component " << i % 82;
-    EXPECT_LE(r.obs[i], bounds.hi[i % 82]) << "component " << i % 82;
-  }
-}
-
-// Section 5's rows for K = 1 SD and q = 1 UAV, by hand: position and time, then the SD's cos, sin
-// (the only negative ones), distance, offloads, f_min share, connected, present, then the UAV's
-// cos, sin and distance.
-TEST(World, ObservationBoundsFollowTheLayoutOfSectionFive) {
-  SimParams p;
-  p.observed_sds = 1;
-  p.observed_uavs = 1;
-  const ObservationRange b = ObservationBounds(p);
-  constexpr float kLo[] = {0, 0, 0, -1, -1, 0, 0, 0, 0, 0, -1, -1, 0};
-  ASSERT_EQ(b.lo.size(), 13u);
-  ASSERT_EQ(b.hi.size(), 13u);
-  for (size_t i = 0; i < 13; ++i) {
-    EXPECT_EQ(b.lo[i], kLo[i]) << "component " << i;
-    EXPECT_EQ(b.hi[i], 1.0f) << "component " << i;
+  for (float v : r.obs) {
+    EXPECT_GE(v, -1.0f);
+    EXPECT_LE(v, 1.0f);
   }
 }
 
