@@ -22,10 +22,6 @@ namespace {
 using testing::Process;
 using testing::WaitFor;
 
-bool Contains(const std::string& text, const std::string& what) {
-  return text.find(what) != std::string::npos;
-}
-
 std::unique_ptr<Process> Expert(Integration& t, const std::string& cfg, const std::string& tag) {
   std::vector<std::string> argv = {t.Bin("uavmec_expert"), "--config", cfg};
   for (auto& a : t.Common()) argv.push_back(a);

@@ -117,6 +117,11 @@ class Integration : public ::testing::Test {
   int domain_ = 0, learners_ = 0;
 };
 
+// Whether a log or a message says `what`.
+inline bool Contains(const std::string& text, const std::string& what) {
+  return text.find(what) != std::string::npos;
+}
+
 inline std::string WeightsHash(const std::string& ckpt_path) {
   return std::to_string(rl::WeightsHash(rl::ReadCheckpointFile(ckpt_path)));
 }

@@ -20,10 +20,6 @@ namespace uavmec {
 using testing::Process;
 using testing::WaitFor;
 
-inline bool Contains(const std::string& text, const std::string& what) {
-  return text.find(what) != std::string::npos;
-}
-
 inline std::string ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
