@@ -74,7 +74,7 @@ set_tests_properties(run_local_test PROPERTIES LABELS "integration;dds" TIMEOUT 
 # late peers, a stranger publishing into the run.
 uavmec_add_test(fault_test SOURCES fault_test.cc
                 LIBS uavmec_learner_lib nlohmann_json::nlohmann_json LABELS "integration;dds"
-                TIMEOUT 240 COST 30)
+                TIMEOUT 420 COST 30)
 target_compile_definitions(fault_test PRIVATE UAVMEC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            UAVMEC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(fault_test uavmec_learner uavmec_worker uavmec_expert)

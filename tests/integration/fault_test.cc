@@ -72,7 +72,9 @@ TEST_F(Integration, LearnerKilledAtRandomMomentsResumesAndFinishes) {
     EXPECT_TRUE(WaitFor([&] { return Contains(learner->Log(), "resumed from"); }, 10s))
         << learner->Log();
   }
-  ExpectExit(*learner, 0, 120s, "last resumed learner");
+  // Resumed at a few versions, it trains nearly the whole run: ~140 s under the sanitizers on a
+  // loaded 2-core machine.
+  ExpectExit(*learner, 0, 300s, "last resumed learner");
   for (auto& w : workers) ExpectExit(*w, 0, 30s, "worker");
   const auto s = Summary();
   EXPECT_TRUE(s["finished"].get<bool>()) << s.dump();
