@@ -30,6 +30,21 @@ void Contest(transport::ContestLedger* contests, const transport::Stream& stream
   spdlog::error("contested stream {}: {}", stream.Text(), contests->Describe(stream));
 }
 
+// Whether `writer` speaks for `stream` (the owner of `key`, or the one taking over from a gone
+// owner), counted in `contests`; a second writer is an impostor, and a contest once it outlasts
+// the grace.
+template <typename Key>
+bool FromOwner(transport::WriterOwnership<Key>* owners, const Key& key,
+               const transport::Stream& stream, dds_entity_t reader, dds_instance_handle_t writer,
+               transport::ContestLedger* contests) {
+  const transport::Ownership owner = owners->Check(key, writer, reader);
+  if (owner == transport::Ownership::kTakeover) contests->OwnerChanged(stream);
+  const bool impostor = owner == transport::Ownership::kImpostor;
+  contests->Count(stream, reader, writer, !impostor);
+  if (impostor && contests->SecondWriter(stream)) Contest(contests, stream);
+  return !impostor;
+}
+
 }  // namespace
 
 DdsStateLink::DdsStateLink(const transport::RunSession& session, const std::string& run,
@@ -70,14 +85,8 @@ void DdsStateLink::Receive(const std::function<void(const PeerState&)>& on_state
                     "dropped UavState from uav " + std::to_string(s.uav) + ": " + check.message());
       return;
     }
-    const transport::Stream stream{"UavState", group_, s.uav};
-    const transport::Ownership owner =
-        owner_.Check(s.uav, info.publication_handle, reader_.handle());
-    if (owner == transport::Ownership::kTakeover) contests_->OwnerChanged(stream);
-    const bool impostor = owner == transport::Ownership::kImpostor;
-    contests_->Count(stream, reader_.handle(), info.publication_handle, !impostor);
-    if (impostor) {
-      if (contests_->SecondWriter(stream)) Contest(contests_, stream);
+    if (!FromOwner(&owner_, s.uav, transport::Stream{"UavState", group_, s.uav}, reader_.handle(),
+                   info.publication_handle, contests_)) {
       logged_->Warn("state impostor " + std::to_string(s.uav),
                     "dropped UavState for uav " + std::to_string(s.uav) +
                         " from a second writer while the first is there");
@@ -175,14 +184,8 @@ void DdsLearnerLink::TakeWeights(
       return;
     }
     if (w.incarnation == followed) {
-      const transport::Stream stream{"PolicyWeights", -1, uav_};
-      const transport::Ownership owner =
-          weights_owner_.Check(w.incarnation, info.publication_handle, weights_reader_.handle());
-      if (owner == transport::Ownership::kTakeover) contests_->OwnerChanged(stream);
-      const bool impostor = owner == transport::Ownership::kImpostor;
-      contests_->Count(stream, weights_reader_.handle(), info.publication_handle, !impostor);
-      if (impostor) {
-        if (contests_->SecondWriter(stream)) Contest(contests_, stream);
+      if (!FromOwner(&weights_owner_, w.incarnation, transport::Stream{"PolicyWeights", -1, uav_},
+                     weights_reader_.handle(), info.publication_handle, contests_)) {
         logged_->Warn("weights impostor", "dropped PolicyWeights v" + std::to_string(w.version) +
                                               " from a second writer claiming the learner " +
                                               transport::IncarnationText(w.incarnation) +
